@@ -1,0 +1,157 @@
+"""Shared helpers for reading TOML parameter and scenario files.
+
+They turn every kind of bad input into a :class:`~auvsim.errors.ConfigError`
+that names the file and the field: TOML syntax errors keep the parser's line
+and column, unknown keys get a close-match suggestion, numbers are checked to
+be real and finite.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .errors import ConfigError, ConfigTypeError, suggest
+
+__all__ = [
+    "read_toml",
+    "preset_names",
+    "resolve_preset",
+    "as_float",
+    "as_vector",
+    "check_keys",
+]
+
+
+def read_toml(source: str | Path) -> dict[str, Any]:
+    """Parse a TOML file, raising :class:`ConfigError` with its line number on bad syntax."""
+    path = Path(source)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file", field=str(path)) from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}", field=str(path)) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: invalid TOML: {exc}", field=str(path)) from None
+
+
+def _data_dir(kind: str):
+    return resources.files("auvsim") / "data" / kind
+
+
+def preset_names(kind: str) -> list[str]:
+    """Names of the presets shipped in ``auvsim/data/<kind>/``."""
+    return sorted(
+        entry.name[: -len(".toml")]
+        for entry in _data_dir(kind).iterdir()
+        if entry.name.endswith(".toml")
+    )
+
+
+def resolve_preset(name_or_path: str | Path, kind: str) -> Path:
+    """Map a preset name or a file path to a readable path.
+
+    A string that names a shipped preset wins; anything else is taken as a
+    path.  An unknown name that is not a file raises with a suggestion.
+    """
+    if not isinstance(name_or_path, (str, Path)):
+        raise ConfigTypeError(
+            f"{kind[:-1]} must be a preset name or a path, got {type(name_or_path).__name__}",
+            field=kind[:-1],
+        )
+    names = preset_names(kind)
+    text = str(name_or_path)
+    if text in names:
+        return Path(str(_data_dir(kind) / f"{text}.toml"))
+    path = Path(text)
+    if path.is_file():
+        return path
+    if path.suffix == ".toml" or "/" in text or "\\" in text:
+        raise ConfigError(f"{path}: no such file", field=kind[:-1])
+    raise ConfigError(
+        f"unknown {kind[:-1]} '{text}'{suggest(text, names)}; presets: {', '.join(names)}",
+        field=kind[:-1],
+    )
+
+
+def as_float(value: Any, field: str, *, positive: bool = False, nonneg: bool = False) -> float:
+    """Check that ``value`` is a real, finite number and return it as float."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        try:
+            import numpy as np
+
+            if isinstance(value, np.generic) and np.isrealobj(value) and not isinstance(value, np.bool_):
+                value = float(value)
+            else:
+                raise TypeError
+        except TypeError:
+            raise ConfigTypeError(
+                f"{field} must be a number, got {value!r} ({type(value).__name__})", field=field
+            ) from None
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{field} must be finite, got {value}", field=field)
+    if positive and value <= 0:
+        raise ConfigError(f"{field} must be > 0, got {value}", field=field)
+    if nonneg and value < 0:
+        raise ConfigError(f"{field} must be >= 0, got {value}", field=field)
+    return value
+
+
+def as_vector(value: Any, field: str, length: int, *, allow_inf: bool = False) -> tuple[float, ...]:
+    """Check a list of ``length`` real numbers (finite unless ``allow_inf``)."""
+    import numpy as np
+
+    if isinstance(value, (str, bytes)) or not isinstance(value, Iterable) and not isinstance(value, np.ndarray):
+        raise ConfigTypeError(f"{field} must be a list of {length} numbers, got {value!r}", field=field)
+    items = list(np.asarray(value, dtype=object).ravel()) if isinstance(value, np.ndarray) else list(value)
+    if len(items) != length:
+        raise ConfigError(f"{field} must have {length} entries, got {len(items)}", field=field)
+    out = []
+    for i, item in enumerate(items):
+        if allow_inf and isinstance(item, (int, float)) and not isinstance(item, bool) and math.isinf(item):
+            out.append(float(item))
+        else:
+            out.append(as_float(item, f"{field}[{i}]"))
+    return tuple(out)
+
+
+def check_keys(
+    table: Mapping[str, Any],
+    allowed: Iterable[str],
+    where: str,
+    *,
+    required: Iterable[str] = (),
+    elsewhere: Mapping[str, str] | None = None,
+) -> None:
+    """Raise for unknown or missing keys of one TOML table.
+
+    ``elsewhere`` maps keys that belong to another table to that table's
+    name, so that a key in the wrong section gets a precise hint.
+    """
+    allowed = list(allowed)
+    if not isinstance(table, Mapping):
+        raise ConfigTypeError(f"{where} must be a table, got {table!r}", field=where)
+    for key in table:
+        if key not in allowed:
+            prefix = f"{where}." if where else ""
+            if elsewhere and key in elsewhere:
+                raise ConfigError(
+                    f"unknown key '{prefix}{key}': it belongs in [{elsewhere[key]}]",
+                    field=f"{prefix}{key}",
+                )
+            raise ConfigError(
+                f"unknown key '{prefix}{key}'{suggest(key, allowed + list(elsewhere or {}))}",
+                field=f"{prefix}{key}",
+            )
+    for key in required:
+        if key not in table:
+            prefix = f"{where}." if where else ""
+            raise ConfigError(f"missing key '{prefix}{key}'", field=f"{prefix}{key}")
