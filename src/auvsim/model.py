@@ -13,6 +13,7 @@ only (Fossen 2011, Property 8.1).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,11 +26,17 @@ __all__ = [
     "coriolis_matrix",
     "damping_matrix",
     "coriolis_damping_forces",
+    "coriolis_damping_terms",
     "nu_dot",
     "rhs",
     "current_in_body",
     "Plant",
 ]
+
+
+def _floats(a) -> list[float]:
+    """A vector as a list of Python floats (cheap scalar arithmetic in the hot path)."""
+    return a.tolist() if isinstance(a, np.ndarray) else [float(b) for b in a]
 
 
 def rotation_matrix(psi: float) -> np.ndarray:
@@ -109,20 +116,26 @@ def damping_matrix(v: Vehicle, nu) -> np.ndarray:
 
 
 def coriolis_damping_forces(v: Vehicle, nu) -> np.ndarray:
-    """``(C(nu) + D(nu)) nu`` written out component by component [N, N, N, N m]."""
-    u, vv, w, r = np.asarray(nu, dtype=float)
+    """``(C(nu) + D(nu)) nu`` of Eq. (13)-(14) written out component by component [N, N, N, N m]."""
+    u, vv, w, r = _floats(nu)
+    return np.array(coriolis_damping_terms(v, u, vv, w, r))
+
+
+def coriolis_damping_terms(v: Vehicle, u: float, vv: float, w: float, r: float) -> tuple[float, ...]:
+    """``(C(nu) + D(nu)) nu`` as a tuple of Python floats (the simulator's hot path).
+
+    Same formula as :func:`coriolis_damping_forces`, without array overhead.
+    """
     m = v.m
     a1 = v.X_udot * u + v.X_wdot * w
     a2 = v.Y_vdot * vv + v.Y_rdot * r
     c14 = -m * v.xg * r - a2
     c24 = -m * v.yg * r + a1
-    return np.array(
-        [
-            -m * r * vv + c14 * r + (v.X_u + v.X_uu * abs(u)) * u,
-            m * r * u + c24 * r + (v.Y_v + v.Y_vv * abs(vv)) * vv,
-            v.Z_0 * abs(u) * u + (v.Z_w + v.Z_ww * abs(w)) * w,
-            -c14 * u - c24 * vv + (v.N_r + v.N_rr * abs(r)) * r,
-        ]
+    return (
+        -m * r * vv + c14 * r + (v.X_u + v.X_uu * abs(u)) * u,
+        m * r * u + c24 * r + (v.Y_v + v.Y_vv * abs(vv)) * vv,
+        v.Z_0 * abs(u) * u + (v.Z_w + v.Z_ww * abs(w)) * w,
+        -c14 * u - c24 * vv + (v.N_r + v.N_rr * abs(r)) * r,
     )
 
 
@@ -203,24 +216,27 @@ class Plant:
         M = mass_matrix(self.vehicle)
         object.__setattr__(self, "M", M)
         object.__setattr__(self, "M_inv", np.linalg.inv(M))
+        object.__setattr__(self, "_M_inv_rows", tuple(tuple(float(a) for a in row) for row in self.M_inv))
 
     def rhs(self, t: float, x, tau, Vc=(0.0, 0.0), Vc_dot=(0.0, 0.0)) -> np.ndarray:
         """See :func:`rhs`."""
-        x = np.asarray(x, dtype=float)
-        psi = x[3]
-        nu = x[4:8]
-        c, s = np.cos(psi), np.sin(psi)
-        if Vc[0] == 0.0 and Vc[1] == 0.0 and Vc_dot[0] == 0.0 and Vc_dot[1] == 0.0:
-            nu_r = nu
-            nu_c_dot = 0.0
-        else:
-            nu_c, nu_c_dot = current_in_body(psi, x[7], Vc, Vc_dot)
-            nu_r = nu - nu_c
-        out = np.empty(8)
-        out[0] = c * nu[0] - s * nu[1]
-        out[1] = s * nu[0] + c * nu[1]
-        out[2] = nu[2]
-        out[3] = nu[3]
-        out[4:8] = self.M_inv @ (np.asarray(tau, dtype=float) - coriolis_damping_forces(self.vehicle, nu_r))
-        out[4:8] += nu_c_dot
-        return out
+        _, _, _, psi, u, vv, w, r = _floats(x)
+        c, s = math.cos(psi), math.sin(psi)
+        ur, vr = u, vv
+        duc = dvc = 0.0
+        if Vc[0] != 0.0 or Vc[1] != 0.0 or Vc_dot[0] != 0.0 or Vc_dot[1] != 0.0:
+            uc = c * Vc[0] + s * Vc[1]
+            vc = -s * Vc[0] + c * Vc[1]
+            duc = c * Vc_dot[0] + s * Vc_dot[1] + r * vc
+            dvc = -s * Vc_dot[0] + c * Vc_dot[1] - r * uc
+            ur, vr = u - uc, vv - vc
+        f = coriolis_damping_terms(self.vehicle, ur, vr, w, r)
+        t0, t1, t2, t3 = _floats(tau)
+        g0, g1, g2, g3 = t0 - f[0], t1 - f[1], t2 - f[2], t3 - f[3]
+        m0, m1, m2, m3 = self._M_inv_rows
+        a0 = m0[0] * g0 + m0[1] * g1 + m0[2] * g2 + m0[3] * g3
+        a1 = m1[0] * g0 + m1[1] * g1 + m1[2] * g2 + m1[3] * g3
+        a2 = m2[0] * g0 + m2[1] * g1 + m2[2] * g2 + m2[3] * g3
+        a3 = m3[0] * g0 + m3[1] * g1 + m3[2] * g2 + m3[3] * g3
+        return np.array([c * u - s * vv, s * u + c * vv, w, r, a0 + duc, a1 + dvc, a2, a3])
+

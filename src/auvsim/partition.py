@@ -129,6 +129,11 @@ class Partition:
             if isinstance(value, np.ndarray):
                 value.setflags(write=False)
             object.__setattr__(self, key, value)
+        # plain-float copies for the controllers' per-stage arithmetic
+        object.__setattr__(self, "M_bar_rows", tuple(map(tuple, M_bar.tolist())))
+        object.__setattr__(self, "K_rows", tuple(map(tuple, K.tolist())))
+        object.__setattr__(self, "idx1_list", tuple(idx1.tolist()))
+        object.__setattr__(self, "idx2_list", tuple(idx2.tolist()))
 
     def _blocks(self, nu) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         CD = coriolis_matrix(self.vehicle, nu) + damping_matrix(self.vehicle, nu)

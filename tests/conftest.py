@@ -1,0 +1,25 @@
+"""Shared fixtures: the two shipped vehicle presets, loaded once per session."""
+
+import pytest
+
+from auvsim import load_vehicle
+
+PRESETS = ("vu2023", "vu2023-consistent")
+
+
+@pytest.fixture(scope="session", params=PRESETS)
+def preset(request):
+    """Each shipped preset in turn (session scope, so hypothesis tests may use it)."""
+    return load_vehicle(request.param)
+
+
+@pytest.fixture(scope="session")
+def vu2023():
+    """The paper's numbers as printed."""
+    return load_vehicle("vu2023")
+
+
+@pytest.fixture(scope="session")
+def consistent():
+    """The physically consistent reading of the paper's numbers."""
+    return load_vehicle("vu2023-consistent")
