@@ -155,3 +155,33 @@ def check_keys(
         if key not in table:
             prefix = f"{where}." if where else ""
             raise ConfigError(f"missing key '{prefix}{key}'", field=f"{prefix}{key}")
+
+
+def build_from_table(table: Mapping[str, Any], registry: Mapping[str, type], what: str):
+    """Build a registered component from a TOML table ``{kind = "...", field = ...}``.
+
+    Parameters
+    ----------
+    table : mapping
+        Must contain ``kind``; the other keys are the dataclass fields of the
+        registered class.
+    registry : mapping
+        ``kind -> class``.
+    what : str
+        Table name used in messages (``"current"``).
+    """
+    import dataclasses
+
+    from .errors import unknown_name
+
+    if not isinstance(table, Mapping):
+        raise ConfigTypeError(f"{what} must be a table with a 'kind' key, got {table!r}", field=what)
+    data = dict(table)
+    kind = data.pop("kind", None)
+    if kind is None:
+        raise ConfigError(f"{what}.kind is missing; choose one of: {', '.join(registry)}", field=f"{what}.kind")
+    if kind not in registry:
+        raise unknown_name(what, str(kind), registry)
+    cls = registry[kind]
+    check_keys(data, [f.name for f in dataclasses.fields(cls)], what)
+    return cls(**data)

@@ -1,0 +1,416 @@
+"""Scenarios: everything one simulation run needs, as a frozen, validated dataclass.
+
+A scenario is loaded from TOML or a shipped preset (:func:`load_scenario`),
+changed with :meth:`Scenario.replace` or dotted ``--set`` keys
+(:meth:`Scenario.with_settings`), and written back with :func:`scenario_to_toml`.
+Fields are coerced when the scenario is built: ``replace(controller="sliding-mode")``
+gives that controller with its default gains, ``replace(vehicle="vu2023-consistent")``
+loads the preset, a dict becomes the component it describes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .config import as_float, as_vector, check_keys, preset_names, read_toml, resolve_preset
+from .controllers import CONTROLLERS, CallableController, ComputedTorque, ControllerConfig, controller_from_spec
+from .currents import Current, NoCurrent, current_from_dict
+from .disturbances import Disturbance, NoDisturbance, disturbance_from_dict
+from .errors import ConfigError, ConfigTypeError, suggest
+from .partition import normalize_actuated
+from .state import DOF, DOF_INDEX, STATE_INDEX, STATE_NAMES
+from .trajectories import Trajectory, trajectory_from_dict
+from .vehicle import RIGID_BODY_KEYS, HYDRO_KEYS, Vehicle, load_vehicle
+
+__all__ = [
+    "Scenario",
+    "load_scenario",
+    "scenario_from_dict",
+    "scenario_to_dict",
+    "scenario_to_toml",
+    "scenario_presets",
+    "INTEGRATORS",
+    "CONTROL_MODES",
+    "PATHS",
+]
+
+#: Integrators: name -> (kind, SciPy method or None).  "rk4" is the classic
+#: fixed-step Runge-Kutta (Simulink's ode4); the others are SciPy's adaptive
+#: solvers through :func:`scipy.integrate.solve_ivp`.
+INTEGRATORS: Mapping[str, tuple[str, str | None]] = MappingProxyType(
+    {"rk4": ("fixed", None), "rk45": ("adaptive", "RK45"), "dop853": ("adaptive", "DOP853"),
+     "radau": ("adaptive", "Radau"), "lsoda": ("adaptive", "LSODA")}
+)
+#: Control modes: evaluated at every integrator stage, or sampled with zero-order hold.
+CONTROL_MODES = ("continuous", "sampled")
+#: Execution paths: pick automatically, force the NumPy reference, or force the compiled kernel.
+PATHS = ("auto", "reference", "compiled")
+
+_SCALABLE = RIGID_BODY_KEYS + HYDRO_KEYS
+
+
+def _coerce_vehicle(value: Any, name: str) -> Vehicle:
+    if isinstance(value, Vehicle):
+        return value
+    if isinstance(value, (str, Path)):
+        return load_vehicle(value)
+    raise ConfigTypeError(f"{name} must be a preset name, a path or a Vehicle, got {value!r}", field=name)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One simulation run: vehicle, split, initial state, timing, controller, reference, environment.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        The simulated plant (a preset name or path is loaded).
+    trajectory : Trajectory
+        The desired path (a ``{kind = ...}`` table is built).
+    actuated : tuple of str
+        Actuated DOF, e.g. ``("u", "v")``.
+    x0 : tuple of 8 floats
+        Initial state ``[x, y, z, psi, u, v, w, r]`` [m, rad, m/s, rad/s].
+    duration, dt : float
+        Simulated time and integration step [s].
+    integrator : str
+        A key of :data:`INTEGRATORS`; ``rtol`` and ``atol`` apply to the adaptive ones.
+    control : str
+        ``"continuous"`` (controller evaluated at every stage) or ``"sampled"``
+        (zero-order hold at ``control_period`` seconds, a multiple of ``dt``).
+    controller : ControllerConfig or CallableController
+        A registered name, a ``{name = ..., gains}`` table, a configuration, or a
+        callable ``controller(t, eta, nu, ref) -> tau_a``.
+    controller_vehicle : Vehicle or None
+        The controller's model; ``None`` means the plant's.
+    model_scale : mapping of str to float
+        Factors applied to the controller's model parameters (``{"m": 0.8}``),
+        to study model error.
+    disturbance, current : Disturbance, Current
+        Additive force and ocean current.
+    tau_max : tuple of 4 floats
+        Actuator limit per DOF [N, N m], ``inf`` for none; only actuated rows matter.
+    seed : int
+        Seed of every random draw of the run.
+    record_every : int
+        Store every k-th step of the history.
+    path : str
+        ``"auto"``, ``"reference"`` or ``"compiled"``.
+    name, description : str
+    """
+
+    vehicle: Vehicle
+    trajectory: Trajectory
+    actuated: tuple[str, ...] = ("u", "v")
+    x0: tuple[float, ...] = (0.0,) * 8
+    duration: float = 100.0
+    dt: float = 0.01
+    integrator: str = "rk4"
+    rtol: float = 1e-9
+    atol: float = 1e-11
+    control: str = "continuous"
+    control_period: float | None = None
+    controller: Any = field(default_factory=ComputedTorque)
+    controller_vehicle: Vehicle | None = None
+    model_scale: Mapping[str, float] = field(default_factory=dict)
+    disturbance: Disturbance = field(default_factory=NoDisturbance)
+    current: Current = field(default_factory=NoCurrent)
+    tau_max: tuple[float, ...] = (math.inf,) * 4
+    seed: int = 0
+    record_every: int = 1
+    path: str = "auto"
+    name: str = "custom"
+    description: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        set_ = lambda key, value: object.__setattr__(self, key, value)  # noqa: E731
+        set_("vehicle", _coerce_vehicle(self.vehicle, "vehicle"))
+        if self.controller_vehicle is not None:
+            set_("controller_vehicle", _coerce_vehicle(self.controller_vehicle, "controller_vehicle"))
+        if not isinstance(self.trajectory, Trajectory):
+            set_("trajectory", trajectory_from_dict(self.trajectory))
+        set_("disturbance", disturbance_from_dict(self.disturbance))
+        set_("current", current_from_dict(self.current))
+        set_("controller", controller_from_spec(self.controller))
+        set_("actuated", normalize_actuated(self.actuated))
+        set_("x0", _coerce_x0(self.x0))
+        set_("duration", as_float(self.duration, "duration", positive=True))
+        set_("dt", as_float(self.dt, "dt", positive=True))
+        if self.dt > self.duration:
+            raise ConfigError(f"dt ({self.dt} s) must not exceed duration ({self.duration} s)", field="dt")
+        if self.integrator not in INTEGRATORS:
+            raise ConfigError(
+                f"unknown integrator {self.integrator!r}{suggest(str(self.integrator), INTEGRATORS)}; "
+                f"choose one of: {', '.join(INTEGRATORS)}",
+                field="integrator",
+            )
+        set_("rtol", as_float(self.rtol, "rtol", positive=True))
+        set_("atol", as_float(self.atol, "atol", positive=True))
+        if self.control not in CONTROL_MODES:
+            raise ConfigError(
+                f"unknown control mode {self.control!r}{suggest(str(self.control), CONTROL_MODES)}; "
+                f"choose one of: {', '.join(CONTROL_MODES)}",
+                field="control",
+            )
+        if self.control_period is not None:
+            set_("control_period", as_float(self.control_period, "control_period", positive=True))
+        if self.control == "sampled":
+            period = self.control_period if self.control_period is not None else self.dt
+            ratio = period / self.dt
+            if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+                raise ConfigError(
+                    f"control_period ({period} s) must be a whole multiple of dt ({self.dt} s)",
+                    field="control_period",
+                )
+            set_("control_period", period)
+        set_("model_scale", MappingProxyType(_coerce_scale(self.model_scale)))
+        set_("tau_max", _coerce_tau_max(self.tau_max))
+        seed = self.seed
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ConfigTypeError(f"seed must be a non-negative integer, got {seed!r}", field="seed")
+        set_("seed", int(seed))
+        rec = self.record_every
+        if isinstance(rec, bool) or not isinstance(rec, (int, np.integer)) or rec < 1:
+            raise ConfigTypeError(f"record_every must be an integer >= 1, got {rec!r}", field="record_every")
+        set_("record_every", int(rec))
+        if self.path not in PATHS:
+            raise ConfigError(
+                f"unknown path {self.path!r}{suggest(str(self.path), PATHS)}; choose one of: {', '.join(PATHS)}",
+                field="path",
+            )
+        for key in ("name", "description"):
+            if not isinstance(getattr(self, key), str):
+                raise ConfigTypeError(f"{key} must be a string", field=key)
+
+    # -- derived quantities -------------------------------------------------
+    @property
+    def n_steps(self) -> int:
+        """Number of integration steps, ``round(duration / dt)``."""
+        return max(1, int(round(self.duration / self.dt)))
+
+    def model_vehicle(self) -> Vehicle:
+        """The vehicle the controller believes in: ``controller_vehicle`` (or the plant) scaled by ``model_scale``."""
+        base = self.controller_vehicle if self.controller_vehicle is not None else self.vehicle
+        if not self.model_scale:
+            return base
+        return base.replace(**{k: getattr(base, k) * f for k, f in self.model_scale.items()})
+
+    def tau_max_actuated(self) -> np.ndarray:
+        """Actuator limits of the actuated DOF, in model order."""
+        return np.array([self.tau_max[DOF_INDEX[d]] for d in self.actuated])
+
+    def warnings(self) -> list[str]:
+        """Plain-language warnings about what this scenario cannot do."""
+        out = []
+        if self.trajectory.moves_depth and "w" not in self.actuated:
+            out.append(
+                "the trajectory changes depth but heave (w) is not actuated: depth cannot be commanded"
+            )
+        return out
+
+    # -- changing -----------------------------------------------------------
+    def replace(self, **changes: Any) -> "Scenario":
+        """Return a validated copy with some fields changed (values are coerced as in the constructor)."""
+        names = [f.name for f in fields(self)]
+        for key in changes:
+            if key not in names:
+                raise ConfigError(f"unknown scenario field '{key}'{suggest(key, names)}", field=key)
+        return dataclasses.replace(self, **changes)
+
+    def with_settings(self, settings: Mapping[str, Any] | list[str]) -> "Scenario":
+        """Apply dotted ``key=value`` settings (as ``--set`` does) and return the new scenario.
+
+        ``settings`` is a mapping of dotted keys to values, or a list of
+        ``"key=value"`` strings whose values are parsed as TOML values (plain
+        words are taken as strings).  Examples: ``duration=100``,
+        ``controller.kp=2``, ``trajectory.radius=5``, ``x0.psi=0.1``,
+        ``tau_max.u=50``, ``vehicle.m=20``, ``controller=sliding-mode``.
+        """
+        if not isinstance(settings, Mapping):
+            settings = dict(_parse_setting(s) for s in settings)
+        data = scenario_to_dict(self)
+        for key, value in settings.items():
+            _set_path(data, key, value)
+        return scenario_from_dict(data, source="--set")
+
+
+def _coerce_x0(value: Any) -> tuple[float, ...]:
+    if isinstance(value, Mapping):
+        check_keys(value, STATE_NAMES, "x0")
+        return tuple(as_float(value.get(n, 0.0), f"x0.{n}") for n in STATE_NAMES)
+    return as_vector(value, "x0", 8)
+
+
+def _coerce_scale(value: Any) -> dict[str, float]:
+    if not isinstance(value, Mapping):
+        raise ConfigTypeError(f"model_scale must be a table of factors, got {value!r}", field="model_scale")
+    check_keys(value, _SCALABLE, "model_scale")
+    return {k: as_float(v, f"model_scale.{k}") for k, v in value.items()}
+
+
+def _coerce_tau_max(value: Any) -> tuple[float, ...]:
+    if isinstance(value, Mapping):
+        check_keys(value, DOF, "tau_max")
+        items = [value.get(d, math.inf) for d in DOF]
+    else:
+        items = value
+    out = as_vector(items, "tau_max", 4, allow_inf=True)
+    for d, limit in zip(DOF, out):
+        if limit <= 0:
+            raise ConfigError(f"tau_max.{d} must be > 0, got {limit}", field=f"tau_max.{d}")
+    return out
+
+
+# -- dict / TOML form -------------------------------------------------------
+
+_SIMPLE_KEYS = (
+    "name", "description", "vehicle", "controller_vehicle", "actuated", "x0", "duration", "dt",
+    "integrator", "rtol", "atol", "control", "control_period", "seed", "record_every", "path",
+)
+_TABLE_KEYS = ("controller", "trajectory", "disturbance", "current", "model_scale", "tau_max")
+SCENARIO_KEYS = _SIMPLE_KEYS + _TABLE_KEYS
+
+
+def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
+    """Build a :class:`Scenario` from its TOML layout; errors start with ``source``."""
+    try:
+        check_keys(data, SCENARIO_KEYS, "", required=("vehicle", "trajectory"))
+        kwargs = dict(data)
+        if isinstance(kwargs.get("vehicle"), Mapping):
+            from .vehicle import vehicle_from_dict
+
+            kwargs["vehicle"] = vehicle_from_dict(kwargs["vehicle"], source="vehicle")
+        return Scenario(**kwargs)
+    except ConfigError as exc:
+        raise type(exc)(f"{source}: {exc}", field=exc.field) from None
+
+
+def scenario_to_dict(s: Scenario) -> dict[str, Any]:
+    """The TOML layout of a scenario (vehicles inline as tables when they are not presets)."""
+    def vehicle_entry(v: Vehicle):
+        if v.name in preset_names("vehicles") and load_vehicle(v.name) == v:
+            return v.name
+        return v.to_dict()
+
+    out: dict[str, Any] = {
+        "name": s.name, "description": s.description, "vehicle": vehicle_entry(s.vehicle),
+        "actuated": list(s.actuated), "x0": list(s.x0), "duration": s.duration, "dt": s.dt,
+        "integrator": s.integrator, "rtol": s.rtol, "atol": s.atol, "control": s.control,
+        "seed": s.seed, "record_every": s.record_every, "path": s.path,
+    }
+    if s.control_period is not None:
+        out["control_period"] = s.control_period
+    if s.controller_vehicle is not None:
+        out["controller_vehicle"] = vehicle_entry(s.controller_vehicle)
+    if isinstance(s.controller, CallableController):
+        raise ConfigTypeError("a scenario with a Python callable controller cannot be written as TOML",
+                              field="controller")
+    out["controller"] = {"name": s.controller.name, **s.controller.params()}
+    out["trajectory"] = {"kind": s.trajectory.kind, **s.trajectory.params()}
+    out["disturbance"] = {"kind": s.disturbance.kind, **s.disturbance.params()}
+    out["current"] = {"kind": s.current.kind, **s.current.params()}
+    out["model_scale"] = dict(s.model_scale)
+    out["tau_max"] = {d: t for d, t in zip(DOF, s.tau_max) if math.isfinite(t)}
+    return out
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return "inf" if value == math.inf else "-inf" if value == -math.inf else repr(float(value))
+    if isinstance(value, Mapping):
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise ConfigTypeError(f"cannot write {value!r} as TOML")
+
+
+def scenario_to_toml(s: Scenario) -> str:
+    """Serialise a scenario as a TOML file that :func:`load_scenario` reads back to an equal scenario."""
+    data = scenario_to_dict(s)
+    lines = []
+    for key, value in data.items():
+        if not isinstance(value, Mapping):
+            lines.append(f"{key} = {_toml_value(value)}")
+    for key, value in data.items():
+        if isinstance(value, Mapping):
+            lines += ["", f"[{key}]"] + [f"{k} = {_toml_value(v)}" for k, v in value.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _parse_setting(text: str) -> tuple[str, Any]:
+    if not isinstance(text, str) or "=" not in text:
+        raise ConfigError(f"--set expects key=value, got {text!r}", field="--set")
+    key, raw = text.split("=", 1)
+    key, raw = key.strip(), raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def _set_path(data: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    head = parts[0]
+    if head not in SCENARIO_KEYS:
+        raise ConfigError(f"unknown scenario key '{key}'{suggest(head, SCENARIO_KEYS)}", field=key)
+    if len(parts) == 1:
+        if head in ("controller", "trajectory", "disturbance", "current") and isinstance(value, str):
+            value = {"name": value} if head == "controller" else {"kind": value}
+        data[head] = value
+        return
+    if head == "x0" and len(parts) == 2:
+        if parts[1] not in STATE_INDEX:
+            raise ConfigError(f"unknown state '{parts[1]}'{suggest(parts[1], STATE_NAMES)} in '{key}'", field=key)
+        x0 = list(data["x0"])
+        x0[STATE_INDEX[parts[1]]] = value
+        data["x0"] = x0
+        return
+    if head in ("vehicle", "controller_vehicle") and len(parts) == 2:
+        base = data.get(head) or data["vehicle"]
+        v = load_vehicle(base) if isinstance(base, str) else None
+        table = v.to_dict() if v is not None else dict(base)
+        from .vehicle import SECTIONS
+
+        section = next((sec for sec, keys in SECTIONS.items() if parts[1] in keys), None)
+        if section is None:
+            names = [k for keys in SECTIONS.values() for k in keys]
+            raise ConfigError(f"unknown vehicle parameter '{parts[1]}'{suggest(parts[1], names)}", field=key)
+        table = {**table, section: {**table[section], parts[1]: value}}
+        data[head] = table
+        return
+    node = data.setdefault(head, {})
+    if not isinstance(node, dict):
+        raise ConfigError(f"'{head}' is not a table; cannot set '{key}'", field=key)
+    for part in parts[1:-1]:
+        node = node.setdefault(part, {})
+    node[parts[-1]] = value
+
+
+def load_scenario(name_or_path: str | Path | Scenario) -> Scenario:
+    """Load a shipped scenario preset by name (``"paper-circle-2d"``) or a TOML file by path."""
+    if isinstance(name_or_path, Scenario):
+        return name_or_path
+    path = resolve_preset(name_or_path, "scenarios")
+    data = read_toml(path)
+    return scenario_from_dict(data, source=str(name_or_path))
+
+
+def scenario_presets() -> list[str]:
+    """Names of the shipped scenario presets."""
+    return preset_names("scenarios")
