@@ -1,6 +1,8 @@
 """auvsim: modelling, simulation and control of underactuated AUVs."""
 
+from .check import CheckReport, Finding, check_vehicle
 from .errors import ConfigError, ConfigTypeError, SingularMatrixError
+from .linearize import Linearization, jacobians, linearize, steady_surge_trim, trim
 from .model import (
     Plant,
     coriolis_damping_forces,
@@ -11,13 +13,37 @@ from .model import (
     rhs,
     rotation_matrix,
 )
+from .paper import PaperPlantOutput, paper_plant
 from .partition import Partition, partition
+from .rigid_body import RollPitchCoefficients, rigid_body_forces, roll_pitch_coefficients, roll_pitch_rates
 from .state import DOF, STATE_NAMES
+from .trajectories import (
+    TRAJECTORIES,
+    CircleTrajectory,
+    FigureEightTrajectory,
+    HelixTrajectory,
+    LineTrajectory,
+    Trajectory,
+    WaypointTrajectory,
+    trajectory_from_dict,
+)
 from .vehicle import Vehicle, load_vehicle, vehicle_presets, vehicle_to_toml
+from .controllers import CONTROLLERS, Reference
+from .scenario import Scenario, load_scenario, scenario_presets, scenario_to_toml
+from .result import SimulationResult
+from .simulator import simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "CONTROLLERS",
+    "Reference",
+    "Scenario",
+    "load_scenario",
+    "scenario_presets",
+    "scenario_to_toml",
+    "SimulationResult",
+    "simulate",
     "ConfigError",
     "ConfigTypeError",
     "SingularMatrixError",
@@ -31,10 +57,32 @@ __all__ = [
     "rotation_matrix",
     "Partition",
     "partition",
+    "PaperPlantOutput",
+    "paper_plant",
+    "RollPitchCoefficients",
+    "rigid_body_forces",
+    "roll_pitch_coefficients",
+    "roll_pitch_rates",
     "DOF",
     "STATE_NAMES",
     "Vehicle",
     "load_vehicle",
     "vehicle_presets",
     "vehicle_to_toml",
+    "CheckReport",
+    "Finding",
+    "check_vehicle",
+    "Linearization",
+    "jacobians",
+    "linearize",
+    "steady_surge_trim",
+    "trim",
+    "Trajectory",
+    "TRAJECTORIES",
+    "trajectory_from_dict",
+    "CircleTrajectory",
+    "HelixTrajectory",
+    "FigureEightTrajectory",
+    "LineTrajectory",
+    "WaypointTrajectory",
 ]

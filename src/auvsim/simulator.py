@@ -29,7 +29,6 @@ from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .controllers import CallableController, ControlContext, Reference
 from .metrics import compute_metrics
@@ -247,6 +246,8 @@ def _run_rk4(loop: ClosedLoop, progress: Callable[[float], None] | None) -> tupl
 
 
 def _run_adaptive(loop: ClosedLoop, progress: Callable[[float], None] | None) -> tuple[_History, str | None]:
+    from scipy.integrate import solve_ivp  # imported here: slow to import, and only adaptive runs need it
+
     s = loop.scenario
     method = INTEGRATORS[s.integrator][1]
     rec = record_indices(s.n_steps, s.record_every)

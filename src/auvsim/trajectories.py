@@ -38,7 +38,6 @@ from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, ClassVar
 
 import numpy as np
-from scipy.interpolate import PPoly, make_interp_spline
 
 from .config import as_float, as_vector, check_keys
 from .errors import ConfigError, ConfigTypeError, unknown_name
@@ -470,7 +469,7 @@ class WaypointTrajectory(Trajectory):
     speed: float = 0.5
     _breaks: np.ndarray = field(init=False, repr=False, compare=False)
     _coeffs: np.ndarray = field(init=False, repr=False, compare=False)
-    _ppoly: PPoly = field(init=False, repr=False, compare=False)
+    _ppoly: "PPoly" = field(init=False, repr=False, compare=False)
     _heading_times: np.ndarray = field(init=False, repr=False, compare=False)
     _heading_values: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -500,6 +499,8 @@ class WaypointTrajectory(Trajectory):
                 )
         times = np.concatenate(([0.0], np.cumsum(chords) / speed))
         rest = [(1, np.zeros(3)), (2, np.zeros(3))]
+        from scipy.interpolate import PPoly, make_interp_spline  # imported here: slow, and only waypoints need it
+
         spline = make_interp_spline(times, xyz, k=5, bc_type=(rest, rest))
         order = spline.k + 1
         # PPoly layout: c[m, i] multiplies (t - times[i])**(order - 1 - m).
