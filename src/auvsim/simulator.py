@@ -101,7 +101,7 @@ class ClosedLoop:
         model = s.model_vehicle()
         part = partition(model, s.actuated)
         tau_max = s.tau_max_actuated()
-        ctx = ControlContext(model, part, tau_max, s.control_period if s.control == "sampled" else s.dt)
+        ctx = ControlContext(model, part, tau_max, s.control_period if s.control == "sampled" else s.dt, s.trajectory)
         rng_d, rng_c = random_streams(s.seed)
         return cls(
             scenario=s, plant=Plant(s.vehicle), law=s.controller.build(ctx), idx1=part.idx1,
@@ -274,11 +274,14 @@ def _run_adaptive(loop: ClosedLoop, progress: Callable[[float], None] | None) ->
         else:
             tau_hold, z_dot = loop.control(t0, X[:8], X[8:])
             fun = (lambda t, Y, tau_a=tau_hold: np.concatenate([loop.plant_rhs(t, Y[:8], tau_a), np.zeros(nz)]))
-        t_eval = np.unique(np.append(t_rec[in_segment], t1))
+        # recorded times of this segment (clipped onto it: k*dt and k*period may differ by an ulp), then t1
+        t_eval = np.clip(t_rec[in_segment], t0, t1)
+        n_rec = t_eval.size
+        if n_rec == 0 or t_eval[-1] < t1:
+            t_eval = np.append(t_eval, t1)
         sol = solve_ivp(fun, (t0, t1), X, method=method, t_eval=t_eval, rtol=s.rtol, atol=s.atol, events=escape)
-        recorded = set(t_rec[in_segment].tolist())
-        for tt, XX in zip(sol.t, sol.y.T):
-            if tt in recorded:
+        for j, (tt, XX) in enumerate(zip(sol.t, sol.y.T)):
+            if j < n_rec:
                 tau_a = tau_hold if tau_hold is not None else loop.control(tt, XX[:8], XX[8:])[0]
                 hist.add(tt, XX, _expand(loop, tau_a))
         if sol.status != 0:
