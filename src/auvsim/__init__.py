@@ -3,6 +3,7 @@
 from .check import CheckReport, Finding, check_vehicle
 from .errors import ConfigError, ConfigTypeError, SingularMatrixError
 from .linearize import Linearization, jacobians, linearize, steady_surge_trim, trim
+from .interop import to_control  # imports python-control only when called
 from .model import (
     Plant,
     coriolis_damping_forces,
@@ -35,6 +36,15 @@ from .simulator import simulate
 
 __version__ = "0.1.0"
 
+
+def __getattr__(name):
+    # simulate_batch lives with the compiled kernel; importing it loads Numba, so only on first use
+    if name == "simulate_batch":
+        from .fast import simulate_batch
+
+        return simulate_batch
+    raise AttributeError(f"module 'auvsim' has no attribute {name!r}")
+
 __all__ = [
     "CONTROLLERS",
     "Reference",
@@ -44,6 +54,7 @@ __all__ = [
     "scenario_to_toml",
     "SimulationResult",
     "simulate",
+    "simulate_batch",
     "ConfigError",
     "ConfigTypeError",
     "SingularMatrixError",
@@ -75,6 +86,7 @@ __all__ = [
     "Linearization",
     "jacobians",
     "linearize",
+    "to_control",
     "steady_surge_trim",
     "trim",
     "Trajectory",

@@ -22,6 +22,7 @@ from .base import (
     wrap_angle,
 )
 from .computed_torque import ComputedTorque
+from .lqr import LQR
 from .pid import PID
 from .sliding_mode import SlidingMode
 
@@ -41,7 +42,7 @@ __all__ = [
 ]
 
 #: Registry: controller name -> configuration class (fields = gains).
-CONTROLLERS: dict[str, type] = {cls.name: cls for cls in (ComputedTorque, SlidingMode, PID)}
+CONTROLLERS: dict[str, type] = {cls.name: cls for cls in (ComputedTorque, SlidingMode, PID, LQR)}
 
 
 def controller_from_spec(spec: Any) -> ControllerConfig | CallableController:

@@ -65,12 +65,16 @@ class ControlContext:
         Actuator limits [N, N m] (``inf`` for none).
     dt : float
         Integration step (or control period when sampled) [s].
+    trajectory : Trajectory or None
+        The reference the law will track, for laws designed about it (``lqr``);
+        None when unknown.
     """
 
     vehicle: Vehicle
     partition: Partition
     tau_max: np.ndarray
     dt: float
+    trajectory: Any = None
 
     @property
     def actuated(self) -> tuple[str, ...]:

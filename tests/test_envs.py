@@ -1,0 +1,167 @@
+"""``auvsim.envs.TrackingEnv`` against Gymnasium's own checker and independent integrations."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+from scipy.integrate import solve_ivp  # noqa: E402
+
+from auvsim import ConfigError, load_scenario, rhs  # noqa: E402
+from auvsim.envs import DEFAULT_TAU_MAX, ENV_ID, OBSERVATION_NAMES, RewardWeights, TrackingEnv  # noqa: E402
+
+QUIET = dict(position_spread=0.0, heading_spread=0.0, velocity_spread=0.0, current_speed=0.0)
+
+
+def test_importing_auvsim_envs_registers_the_environment():
+    env = gymnasium.make(ENV_ID, time_limit=2.0)
+    assert ENV_ID == "auvsim/Tracking-v0"
+    assert isinstance(env.unwrapped, TrackingEnv)
+    assert env.unwrapped.time_limit == 2.0
+    env.close()
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"render_mode": "rgb_array"}], ids=["plain", "rgb_array"])
+def test_gymnasium_check_env_passes_without_warnings(kwargs):
+    env = gymnasium.make(ENV_ID, time_limit=5.0, **kwargs)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert [str(w.message) for w in caught] == []
+
+
+def test_spaces_follow_the_split():
+    env = TrackingEnv("paper-circle-3d", time_limit=1.0)
+    assert env.action_space.shape == (3,) and env.action_space.dtype == np.float32
+    assert (env.action_space.low == -1).all() and (env.action_space.high == 1).all()
+    assert env.observation_space.shape == (len(OBSERVATION_NAMES),) == (13,)
+    assert env.observation_space.dtype == np.float32
+    assert np.isfinite(env.observation_space.high).all()
+
+
+def test_same_seed_gives_identical_episodes_and_another_seed_does_not():
+    def episode(seed):
+        env = TrackingEnv(time_limit=3.0)
+        env.action_space.seed(7)
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        for _ in range(20):
+            obs, reward, *_ = env.step(env.action_space.sample())
+            out.append(np.r_[obs, reward])
+        return np.concatenate(out)
+
+    a, b = episode(11), episode(11)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, episode(12))
+
+
+def test_reset_draws_within_the_spreads_around_the_scenario_x0():
+    env = TrackingEnv(position_spread=2.0, heading_spread=0.3, velocity_spread=0.05, time_limit=1.0)
+    x0 = np.array(load_scenario("lqr-circle").x0)
+    states = []
+    for seed in range(40):
+        env.reset(seed=seed)
+        states.append(env.state)
+    d = np.array(states) - x0
+    assert np.hypot(d[:, 0], d[:, 1]).max() <= 2.0 and np.hypot(d[:, 0], d[:, 1]).max() > 1.0
+    assert (d[:, 2] == 0).all()  # heave is not actuated: depth is not perturbed
+    assert np.abs(d[:, 3]).max() <= 0.3 and np.abs(d[:, 4:]).max() <= 0.05
+    assert len({tuple(s) for s in states}) == 40
+
+
+def test_observation_at_the_preset_initial_state():
+    # lqr-circle: at rest at (11, 0) heading 0, while the reference is at (10, 0) moving +y at 0.5 m/s
+    # with heading pi/2 and yaw rate 0.05 rad/s
+    obs, info = TrackingEnv(**QUIET).reset(seed=0)
+    expected = dict(zip(OBSERVATION_NAMES, [1.0, 0.0, 0.0, 0.0, -0.5, 0.0, 0, 0, 0, 0, -1.0, 0.0, -0.05]))
+    np.testing.assert_allclose(obs, [expected[n] for n in OBSERVATION_NAMES], atol=1e-6)
+    assert info["position_error"] == pytest.approx(1.0)
+
+
+def test_step_integrates_the_plant_with_the_force_held(consistent):
+    env = TrackingEnv(**QUIET, control_period=0.2)
+    env.reset(seed=0, options={"x0": [11.0, 0.0, 0.0, 0.3, 0.2, -0.1, 0.0, 0.01]})
+    x_start = env.state
+    action = np.array([0.5, -0.25], dtype=np.float32)
+    _, _, terminated, truncated, info = env.step(action)
+    np.testing.assert_allclose(info["tau"], [50.0, -25.0])
+    sol = solve_ivp(lambda t, x: rhs(t, x, [50.0, -25.0, 0.0, 0.0], consistent), (0.0, 0.2), x_start,
+                    method="DOP853", rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(env.state, sol.y[:, -1], atol=1e-9)
+    assert info["t"] == pytest.approx(0.2) and not terminated and not truncated
+
+
+def test_actions_are_clipped_and_scaled_by_the_limits():
+    env = TrackingEnv(**QUIET, time_limit=1.0)
+    env.reset(seed=0)
+    assert env.step(np.array([3.0, -1.0]))[4]["tau"].tolist() == [DEFAULT_TAU_MAX["u"], -DEFAULT_TAU_MAX["v"]]
+    limited = load_scenario("lqr-line").replace(tau_max={"u": 30.0}, actuated=["u", "v", "r"])
+    env = TrackingEnv(limited, **QUIET, time_limit=1.0)
+    env.reset(seed=0)
+    assert env.step(np.array([1.0, 1.0, -1.0]))[4]["tau"].tolist() == [30.0, 100.0, -20.0]
+
+
+def test_reward_is_minus_weighted_error_and_effort():
+    env = TrackingEnv(**QUIET, reward_weights={"position": 2.0, "effort": 0.5}, time_limit=1.0)
+    env.reset(seed=0)
+    action = np.array([0.2, -0.6])
+    _, reward, *_ = env.step(action)
+    eta_d = env.scenario.trajectory.evaluate(0.1)[0]
+    error = math.hypot(env.state[0] - eta_d[0], env.state[1] - eta_d[1])
+    assert reward == pytest.approx(-(2.0 * error + 0.5 * np.mean(action**2)), rel=1e-6)
+    silent = TrackingEnv(**QUIET, reward_weights=RewardWeights(position=0.0, effort=0.0), time_limit=1.0)
+    silent.reset(seed=0)
+    assert silent.step(action)[1] == 0.0
+
+
+def test_episode_terminates_on_divergence_and_truncates_at_the_time_limit():
+    env = TrackingEnv(**QUIET, max_position_error=0.5)
+    env.reset(seed=0)  # starts 1 m off the reference
+    _, reward, terminated, truncated, info = env.step(np.zeros(2))
+    assert terminated and not truncated and info["diverged"] and reward < -100.0
+    env = TrackingEnv(**QUIET, time_limit=0.3)
+    env.reset(seed=0)
+    ends = [env.step(np.zeros(2))[2:4] for _ in range(3)]
+    assert ends == [(False, False), (False, False), (False, True)]
+
+
+def test_rgb_array_render_shows_path_reference_and_vehicle():
+    env = TrackingEnv(**QUIET, render_mode="rgb_array", time_limit=20.0)
+    env.reset(seed=0)
+    for _ in range(30):
+        env.step(np.array([0.3, 0.3]))
+    image = env.render()
+    assert image.dtype == np.uint8 and image.ndim == 3 and image.shape[2] == 3
+    red = (image[:, :, 0] > 200) & (image[:, :, 1] < 60) & (image[:, :, 2] < 60)
+    black = image.max(axis=2) < 60
+    assert red.sum() > 50 and black.sum() > 50
+    assert TrackingEnv(time_limit=1.0).render() is None
+
+
+@pytest.mark.parametrize("kwargs,field", [
+    ({"control_period": 0.015}, "control_period"),
+    ({"position_spread": -1.0}, "position_spread"),
+    ({"max_position_error": 0.0}, "max_position_error"),
+    ({"reward_weights": {"positon": 1.0}}, "reward_weights.positon"),
+    ({"reward_weights": {"effort": -1.0}}, "reward_weights.effort"),
+    ({"render_mode": "human"}, "render_mode"),
+])
+def test_bad_settings_name_their_field(kwargs, field):
+    with pytest.raises(ConfigError, match=field) as info:
+        TrackingEnv(**kwargs)
+    assert info.value.field == field
+
+
+def test_bad_action_and_reset_option_are_refused():
+    env = TrackingEnv(time_limit=1.0)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(2))
+    env.reset(seed=0)
+    with pytest.raises(ConfigError, match="action must have 2 entries"):
+        env.step(np.zeros(3))
+    with pytest.raises(ConfigError, match="options"):
+        env.reset(options={"start": 1})
