@@ -1,0 +1,49 @@
+"""``auvsim scenarios``: the shipped scenario presets and their descriptions.
+
+Also the helpers that every scenario-taking command shares: the ``SCENARIO``
+and ``--set`` arguments and the loading of a scenario from them.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["add_parser", "run", "add_scenario_arguments", "scenario_from_args"]
+
+
+def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the positional ``SCENARIO`` and the repeatable ``--set KEY=VALUE`` to ``p``."""
+    p.add_argument("scenario", metavar="SCENARIO",
+                   help="scenario preset name (see `auvsim scenarios`) or path to a TOML file")
+    p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
+                   help="change a scenario field; the value is read as TOML, plain words as strings "
+                        "(e.g. duration=100, controller.kp=2, x0.psi=0.1, controller=sliding-mode); repeatable")
+
+
+def scenario_from_args(args: argparse.Namespace):
+    """The scenario named by ``args.scenario`` with ``args.settings`` applied (Scenario.with_settings)."""
+    from ..scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    return scenario.with_settings(args.settings) if args.settings else scenario
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Register the ``scenarios`` sub-command on ``sub`` (an argparse sub-parsers object)."""
+    return sub.add_parser(
+        "scenarios",
+        help="list the shipped scenario presets",
+        description="List the scenario presets shipped with auvsim, with their descriptions.",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print one line per preset: name and description."""
+    from ..scenario import load_scenario, scenario_presets
+    from . import EXIT_OK
+
+    names = scenario_presets()
+    width = max((len(n) for n in names), default=0)
+    for name in names:
+        print(f"{name:<{width}}  {load_scenario(name).description}".rstrip())
+    return EXIT_OK

@@ -1,0 +1,34 @@
+"""``auvsim show SCENARIO [--set KEY=VALUE ...]``: print a scenario as TOML.
+
+The output is what :func:`auvsim.scenario.scenario_to_toml` writes; saved to a
+file, it loads back (``auvsim simulate that.toml``) to the same scenario, so
+``show`` with ``--set`` is also the way to write a new scenario file.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from .scenarios import add_scenario_arguments, scenario_from_args
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Register the ``show`` sub-command on ``sub`` (an argparse sub-parsers object)."""
+    p = sub.add_parser(
+        "show",
+        help="print a scenario (with --set changes applied) as TOML",
+        description="Print the full scenario as a TOML file that `auvsim simulate` reads back unchanged.",
+    )
+    add_scenario_arguments(p)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the scenario's TOML; return the exit code."""
+    from ..scenario import scenario_to_toml
+    from . import EXIT_OK
+
+    print(scenario_to_toml(scenario_from_args(args)), end="")
+    return EXIT_OK

@@ -1,0 +1,101 @@
+"""``auvsim simulate SCENARIO``: run one scenario and write its results.
+
+Exit code 0 when the run completed, 3 when it diverged (the partial results are
+still written and the reason goes to stderr), 2 for bad input, including an
+output directory that is not empty without ``--force`` (checked before the run
+starts).  Only argparse is imported at start-up; numpy and the model load when
+the command runs, matplotlib only when the figures are drawn.  Where it can
+(see :class:`auvsim.output.FigureProcess`), a forked helper process imports
+matplotlib while the run is simulated and draws the figures while this process
+writes the time series.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+import sys
+from contextlib import ExitStack
+from pathlib import Path
+
+from .scenarios import add_scenario_arguments, scenario_from_args
+
+__all__ = ["add_parser", "run", "default_out_dir", "format_summary", "HEADLINE_METRICS"]
+
+#: Metrics printed after a run: key, label, unit.
+HEADLINE_METRICS = (
+    ("final_position_error", "final position error", "m"),
+    ("rmse_position", "RMSE position", "m"),
+    ("steady_rmse_position", "steady RMSE position", "m"),
+    ("settling_time", "settling time", "s"),
+    ("control_energy", "control energy", "N^2 s"),
+)
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Register the ``simulate`` sub-command on ``sub`` (an argparse sub-parsers object)."""
+    p = sub.add_parser(
+        "simulate",
+        help="run a scenario and write timeseries.csv, summary.json and figures",
+        description=(
+            "Run one scenario (a preset or a TOML file), print its headline metrics and write "
+            "timeseries.csv, summary.json and five PNG figures to the output directory."
+        ),
+    )
+    add_scenario_arguments(p)
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="output directory (default: results/<scenario name>)")
+    p.add_argument("--force", action="store_true", help="write into a non-empty output directory")
+    p.add_argument("--no-figures", dest="figures", action="store_false", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="print nothing on stdout and no progress bar")
+    return p
+
+
+def default_out_dir(name: str) -> Path:
+    """``results/<name>``, with characters outside ``[A-Za-z0-9._-]`` replaced by ``_``."""
+    safe = re.sub(r"[^A-Za-z0-9._-]", "_", name).strip(".") or "scenario"
+    return Path("results") / safe
+
+
+def _format_value(value: float, unit: str) -> str:
+    """``"0.2566 m"``; NaN (a settling time that was never reached) reads ``"not reached"``."""
+    return "not reached" if math.isnan(value) else f"{value:.4g} {unit}"
+
+
+def format_summary(result, out_dir: Path, n_files: int) -> str:
+    """The short block printed after a run: status, headline metrics, output directory."""
+    lines = [f"{result.scenario.name}: {result.status} ({result.message})"]
+    width = max(len(label) for _, label, _ in HEADLINE_METRICS)
+    for key, label, unit in HEADLINE_METRICS:
+        if key in result.metrics:
+            lines.append(f"  {label:<{width}}  {_format_value(result.metrics[key], unit)}")
+    lines.append(f"results: {out_dir} ({n_files} files)")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the scenario, write the results, print the summary; return the exit code."""
+    from ..output import FigureProcess, check_output_dir, write_results
+    from ..progress import ProgressBar
+    from ..simulator import simulate
+    from . import EXIT_DIVERGED, EXIT_OK
+
+    scenario = scenario_from_args(args)
+    out_dir = Path(args.out) if args.out is not None else default_out_dir(scenario.name)
+    check_output_dir(out_dir, force=args.force)
+    for warning in scenario.warnings():
+        print(f"auvsim: warning: {warning}", file=sys.stderr)
+    with ExitStack() as stack:
+        # Fork the figure helper now: it imports matplotlib while this process simulates.
+        helper = (stack.enter_context(FigureProcess(scenario))
+                  if args.figures and FigureProcess.available() else None)
+        with ProgressBar(scenario.duration, unit="s", desc=scenario.name, enabled=not args.quiet) as bar:
+            result = simulate(scenario, progress=bar)
+        files = write_results(result, out_dir, force=args.force, figures=args.figures, parallel=helper)
+    if not args.quiet:
+        print(format_summary(result, out_dir, len(files)))
+    if not result.success:
+        print(f"auvsim: run diverged: {result.message}; partial results in {out_dir}", file=sys.stderr)
+        return EXIT_DIVERGED
+    return EXIT_OK
