@@ -154,3 +154,13 @@ def test_scenario_is_frozen():
         s.duration = 3.0  # type: ignore[misc]
     assert math.isinf(s.tau_max[0])
     assert isinstance(s, Scenario)
+
+
+@pytest.mark.parametrize("name", scenario_presets())
+def test_every_preset_pickles(name):
+    """Scenarios travel to Dask workers: they must pickle to an equal scenario."""
+    import pickle
+
+    s = load_scenario(name)
+    assert pickle.loads(pickle.dumps(s)) == s
+    assert hash(s.model_scale) == hash(pickle.loads(pickle.dumps(s.model_scale)))

@@ -185,3 +185,33 @@ def build_from_table(table: Mapping[str, Any], registry: Mapping[str, type], wha
     cls = registry[kind]
     check_keys(data, [f.name for f in dataclasses.fields(cls)], what)
     return cls(**data)
+
+
+class FrozenMap(Mapping):
+    """An immutable, hashable and picklable mapping (frozen dataclasses hold these, not dicts)."""
+
+    __slots__ = ("_data",)
+
+    def __init__(self, data: Mapping[str, Any] | Iterable[tuple[str, Any]] = ()) -> None:
+        self._data = dict(data)
+
+    def __getitem__(self, key: str) -> Any:
+        return self._data[key]
+
+    def __iter__(self):
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __hash__(self) -> int:
+        return hash(frozenset(self._data.items()))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Mapping) and self._data == dict(other)
+
+    def __repr__(self) -> str:
+        return f"FrozenMap({self._data!r})"
+
+    def __reduce__(self):
+        return (FrozenMap, (self._data,))

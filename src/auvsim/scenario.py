@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import as_float, as_vector, check_keys, preset_names, read_toml, resolve_preset
+from .config import FrozenMap, as_float, as_vector, check_keys, preset_names, read_toml, resolve_preset
 from .controllers import CONTROLLERS, CallableController, ComputedTorque, ControllerConfig, controller_from_spec
 from .currents import Current, NoCurrent, current_from_dict
 from .disturbances import Disturbance, NoDisturbance, disturbance_from_dict
@@ -172,7 +172,7 @@ class Scenario:
                     field="control_period",
                 )
             set_("control_period", period)
-        set_("model_scale", MappingProxyType(_coerce_scale(self.model_scale)))
+        set_("model_scale", FrozenMap(_coerce_scale(self.model_scale)))
         set_("tau_max", _coerce_tau_max(self.tau_max))
         seed = self.seed
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
