@@ -164,3 +164,10 @@ def test_every_preset_pickles(name):
     s = load_scenario(name)
     assert pickle.loads(pickle.dumps(s)) == s
     assert hash(s.model_scale) == hash(pickle.loads(pickle.dumps(s.model_scale)))
+
+
+def test_a_sweep_table_does_not_stop_a_plain_simulation(tmp_path):
+    path = tmp_path / "study.toml"
+    path.write_text(scenario_to_toml(load_scenario("paper-circle-2d"))
+                    + '\n[sweep]\nsamples = 10\nvary = ["m=uniform:-10%:10%"]\n')
+    assert load_scenario(path) == load_scenario("paper-circle-2d")

@@ -283,8 +283,9 @@ SCENARIO_KEYS = _SIMPLE_KEYS + _TABLE_KEYS
 def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
     """Build a :class:`Scenario` from its TOML layout; errors start with ``source``."""
     try:
-        check_keys(data, SCENARIO_KEYS, "", required=("vehicle", "trajectory"))
+        check_keys(data, SCENARIO_KEYS + ("sweep",), "", required=("vehicle", "trajectory"))
         kwargs = dict(data)
+        kwargs.pop("sweep", None)  # the study's own table, read by `auvsim sweep` (auvsim.sweep)
         if isinstance(kwargs.get("vehicle"), Mapping):
             from .vehicle import vehicle_from_dict
 

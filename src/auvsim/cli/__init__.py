@@ -21,6 +21,11 @@ EXIT_OK, EXIT_WARN, EXIT_USAGE, EXIT_DIVERGED = 0, 1, 2, 3
 #: Registry: sub-command name -> module (relative to this package).
 COMMANDS: dict[str, str] = {
     "check": ".check",
+    "simulate": ".simulate",
+    "scenarios": ".scenarios",
+    "show": ".show",
+    "analyze": ".analyze",
+    "sweep": ".sweep",
 }
 
 

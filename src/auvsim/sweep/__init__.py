@@ -1,0 +1,29 @@
+"""Monte Carlo and parameter studies of a scenario, on Dask, resumable (see docs/sweeps.md).
+
+>>> from auvsim.sweep import load_study, run_sweep
+>>> study, _ = load_study("paper-circle-2d", settings=["duration=100"],
+...                       vary=["m=uniform:-10%:10%"], samples=1000, seed=1)
+>>> outcome = run_sweep(study, "results/circle-sweep")        # doctest: +SKIP
+>>> outcome.summary["metrics"]["rmse_position"]["q95"]        # doctest: +SKIP
+"""
+
+from .engine import IncompleteSweep, SweepOutcome, open_engine, run_sweep
+from .sampling import PATH_POINTS, STATUSES, run_samples
+from .spec import DISTRIBUTIONS, Distribution, Study, Variation, load_study, sample_seed, sweep_parameters
+
+__all__ = [
+    "DISTRIBUTIONS",
+    "Distribution",
+    "Variation",
+    "Study",
+    "load_study",
+    "sample_seed",
+    "sweep_parameters",
+    "run_samples",
+    "run_sweep",
+    "open_engine",
+    "SweepOutcome",
+    "IncompleteSweep",
+    "STATUSES",
+    "PATH_POINTS",
+]

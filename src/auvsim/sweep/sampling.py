@@ -1,0 +1,125 @@
+"""Running the samples of one chunk: the function every worker executes.
+
+:func:`run_samples` rebuilds the study from its identity, builds each
+sample's scenario, simulates them (through ``auvsim.fast.simulate_batch`` when
+the compiled path provides it, else one :func:`~auvsim.simulator.simulate`
+call each: both give the same numbers) and returns one row per sample.  It
+never raises for a bad sample: a scenario that cannot be built or a run that
+fails is a row with status ``error`` and the error in ``message``; a run that
+leaves the state envelope is a row with status ``diverged``.
+
+Each row also carries the sample's path decimated to :data:`PATH_POINTS`
+points on a uniform time grid (:data:`PATH_COLUMNS`), for the envelope figure;
+they are split off into ``paths.parquet`` when the results are assembled.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..metrics import compute_metrics, position_error
+from ..result import SimulationResult
+from ..scenario import Scenario
+from ..simulator import simulate
+from .spec import Study
+
+__all__ = ["STATUSES", "PATH_POINTS", "PATH_COLUMNS", "metric_names", "run_samples", "decimate"]
+
+#: Status of a sample: completed, left the state envelope, or could not be built or run.
+STATUSES = ("ok", "diverged", "error")
+#: Points of each stored path.
+PATH_POINTS = 200
+#: Path columns of a part file: time [s], x, y [m] and position error [m] on the path grid.
+PATH_COLUMNS = ("path_t", "path_x", "path_y", "path_error")
+
+
+def metric_names(actuated: tuple[str, ...]) -> list[str]:
+    """Names of the metrics of a run with the split ``actuated``, in :func:`compute_metrics` order."""
+    zeros = np.zeros((2, 4))
+    return list(compute_metrics(np.array([0.0, 1.0]), zeros, zeros, zeros, zeros, actuated))
+
+
+def decimate(result: SimulationResult, points: int = PATH_POINTS) -> dict[str, np.ndarray]:
+    """The x-y path and position error of ``result`` on ``points`` times from 0 to the scenario's end.
+
+    Times after the last recorded sample (a diverged run) are NaN.  Values are
+    float32: they are for drawing.
+    """
+    s = result.scenario
+    grid = np.linspace(0.0, s.n_steps * s.dt, points)
+    if result.t.size == 0:
+        nan = np.full(points, np.nan, dtype=np.float32)
+        return dict(zip(PATH_COLUMNS, (grid.astype(np.float32), nan, nan, nan)))
+    inside = grid <= result.t[-1] * (1.0 + 1e-12)
+    error = position_error(result.eta, result.reference, s.actuated)
+    out = {"path_t": grid.astype(np.float32)}
+    for name, series in (("path_x", result.eta[:, 0]), ("path_y", result.eta[:, 1]), ("path_error", error)):
+        out[name] = np.where(inside, np.interp(grid, result.t, series), np.nan).astype(np.float32)
+    return out
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+
+
+def _simulate_all(scenarios: Sequence[Scenario]) -> list[SimulationResult | Exception]:
+    """Results (or the exception raised) of every scenario, in order."""
+    try:
+        from ..fast import simulate_batch
+    except ImportError:
+        simulate_batch = None
+    if simulate_batch is not None and scenarios:
+        try:
+            return list(simulate_batch(list(scenarios), workers=1))
+        except Exception:  # noqa: BLE001 - one bad scenario: find it below, one run at a time
+            pass
+    out: list[SimulationResult | Exception] = []
+    for s in scenarios:
+        try:
+            out.append(simulate(s))
+        except Exception as exc:  # noqa: BLE001 - a failing sample is a row, never a crashed study
+            out.append(exc)
+    return out
+
+
+def _row(index: int, seed: int, draws: Mapping[str, float], metrics: list[str],
+         outcome: SimulationResult | BaseException) -> dict[str, Any]:
+    row: dict[str, Any] = {"sample": index, "seed": seed, **draws}
+    if isinstance(outcome, SimulationResult):
+        row.update({m: float(outcome.metrics.get(m, math.nan)) for m in metrics})
+        row.update({m: float(v) for m, v in outcome.metrics.items() if m not in row})
+        row.update(status=outcome.status, message=outcome.message, **decimate(outcome))
+    else:
+        row.update({m: math.nan for m in metrics})
+        empty = np.zeros(0, dtype=np.float32)
+        row.update(status="error", message=_one_line(outcome), **{c: empty for c in PATH_COLUMNS})
+    return row
+
+
+def run_samples(identity: Mapping[str, Any], indices: Sequence[int]) -> list[dict[str, Any]]:
+    """Rows of the samples ``indices`` of the study with :meth:`Study.identity` ``identity``.
+
+    Each row has ``sample``, ``seed``, one column per varied name, every metric
+    (NaN when absent), ``status``, ``message`` and the :data:`PATH_COLUMNS`.
+    The rows do not depend on which other samples share the call.
+    """
+    study = Study.from_identity(identity)
+    metrics = metric_names(study.scenario.actuated)
+    prepared: list[tuple[int, dict[str, float], Scenario | BaseException]] = []
+    for i in indices:
+        draws = study.draws(int(i))
+        try:
+            prepared.append((int(i), draws, study.sample_scenario(int(i), draws)))
+        except Exception as exc:  # noqa: BLE001 - an invalid drawn value is an error row
+            prepared.append((int(i), draws, exc))
+    runnable = [s for _, _, s in prepared if isinstance(s, Scenario)]
+    results = iter(_simulate_all(runnable))
+    return [
+        _row(i, study.sample_seed(i), draws, metrics, next(results) if isinstance(s, Scenario) else s)
+        for i, draws, s in prepared
+    ]
