@@ -30,6 +30,7 @@ __all__ = [
     "nu_dot",
     "rhs",
     "current_in_body",
+    "current_terms",
     "Plant",
 ]
 
@@ -169,12 +170,26 @@ def current_in_body(psi: float, r: float, Vc, Vc_dot=(0.0, 0.0)) -> tuple[np.nda
     nu_c, nu_c_dot : ndarray, shape (4,)
         ``nu_c = [R(psi)^T Vc, 0, 0]``; ``nu_c_dot = r [v_c, -u_c, 0, 0] + [R^T Vc_dot, 0, 0]``.
     """
-    c, s = np.cos(psi), np.sin(psi)
-    uc = c * Vc[0] + s * Vc[1]
-    vc = -s * Vc[0] + c * Vc[1]
-    duc = c * Vc_dot[0] + s * Vc_dot[1] + r * vc
-    dvc = -s * Vc_dot[0] + c * Vc_dot[1] - r * uc
+    uc, vc, duc, dvc = current_terms(np.cos(psi), np.sin(psi), r, Vc[0], Vc[1], Vc_dot[0], Vc_dot[1])
     return np.array([uc, vc, 0.0, 0.0]), np.array([duc, dvc, 0.0, 0.0])
+
+
+def current_terms(c: float, s: float, r: float, Vc_x: float, Vc_y: float, Vc_dot_x: float,
+                  Vc_dot_y: float) -> tuple[float, float, float, float]:
+    """``(u_c, v_c, u_c', v_c')`` of :func:`current_in_body` from ``c, s = cos psi, sin psi`` (scalars, the hot path).
+
+    Parameters
+    ----------
+    c, s : float
+        Cosine and sine of the heading.
+    r : float
+        Yaw rate [rad/s].
+    Vc_x, Vc_y, Vc_dot_x, Vc_dot_y : float
+        Earth-frame current [m/s] and its rate [m/s^2].
+    """
+    uc = c * Vc_x + s * Vc_y
+    vc = -s * Vc_x + c * Vc_y
+    return uc, vc, c * Vc_dot_x + s * Vc_dot_y + r * vc, -s * Vc_dot_x + c * Vc_dot_y - r * uc
 
 
 def rhs(t: float, x, tau, v: Vehicle, Vc=(0.0, 0.0), Vc_dot=(0.0, 0.0)) -> np.ndarray:
@@ -225,10 +240,7 @@ class Plant:
         ur, vr = u, vv
         duc = dvc = 0.0
         if Vc[0] != 0.0 or Vc[1] != 0.0 or Vc_dot[0] != 0.0 or Vc_dot[1] != 0.0:
-            uc = c * Vc[0] + s * Vc[1]
-            vc = -s * Vc[0] + c * Vc[1]
-            duc = c * Vc_dot[0] + s * Vc_dot[1] + r * vc
-            dvc = -s * Vc_dot[0] + c * Vc_dot[1] - r * uc
+            uc, vc, duc, dvc = current_terms(c, s, r, Vc[0], Vc[1], Vc_dot[0], Vc_dot[1])
             ur, vr = u - uc, vv - vc
         f = coriolis_damping_terms(self.vehicle, ur, vr, w, r)
         t0, t1, t2, t3 = _floats(tau)

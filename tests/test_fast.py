@@ -1,0 +1,280 @@
+"""The compiled path against the NumPy reference path, and the batch API.
+
+The reference path (``path="reference"``) is the independent answer here: both
+paths must give the same run to 1e-9 relative for every preset, controller,
+control mode, trajectory kind, disturbance, current, saturation and
+decimation, on short runs so that the reference path stays cheap.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from auvsim import load_scenario, scenario_presets, simulate
+from auvsim.controllers import CONTROLLERS
+from auvsim.currents import CURRENTS
+from auvsim.disturbances import DISTURBANCES
+from auvsim.errors import ConfigError
+from auvsim.fast import COMPLETED_MESSAGE, simulate_batch, simulate_compiled, supports
+from auvsim.fast import kernel
+from auvsim.fast.pack import CONTROLLER_KINDS
+from auvsim.model import coriolis_damping_terms, current_terms
+from auvsim.trajectories import TRAJECTORIES, CircleTrajectory
+
+TOL = 1e-9
+SIGNALS = ("eta", "nu", "tau", "reference")
+
+
+def rel_err(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a - b| over the whole signal, relative to the signal's own size max |b|."""
+    return float(np.max(np.abs(a - b), initial=0.0)) / max(float(np.max(np.abs(b), initial=0.0)), 1e-300)
+
+
+def both(s):
+    """The same scenario on the compiled and on the reference path."""
+    return simulate(s.replace(path="compiled")), simulate(s.replace(path="reference"))
+
+
+def assert_agree(s):
+    fast, ref = both(s)
+    assert fast.path == "compiled" and ref.path == "reference"
+    assert fast.success == ref.success
+    np.testing.assert_array_equal(fast.t, ref.t)
+    for name in SIGNALS:
+        a, b = getattr(fast, name), getattr(ref, name)
+        assert a.shape == b.shape, name
+        assert rel_err(a, b) <= TOL, (name, rel_err(a, b))
+    assert fast.metrics.keys() == ref.metrics.keys()
+    for key, value in ref.metrics.items():
+        assert fast.metrics[key] == pytest.approx(value, rel=TOL, abs=1e-300, nan_ok=True), key
+    return fast, ref
+
+
+def base(**changes):
+    return load_scenario("paper-circle-2d").replace(**{"duration": 20.0, **changes})
+
+
+# -- agreement -----------------------------------------------------------------------------
+COMPILED_CONTROLLERS = [cls.name for cls in CONTROLLER_KINDS]
+
+
+@pytest.mark.parametrize("control", ["continuous", "sampled"])
+@pytest.mark.parametrize("controller", COMPILED_CONTROLLERS)
+@pytest.mark.parametrize("preset", scenario_presets())
+def test_every_preset_and_controller_agree(preset, controller, control):
+    s = load_scenario(preset).replace(duration=10.0, controller=controller, control=control,
+                                      control_period=0.05 if control == "sampled" else None)
+    fast, ref = assert_agree(s)
+    assert fast.success and fast.message == COMPLETED_MESSAGE
+    assert ref.message == "completed on the reference (NumPy) path"
+
+
+WAYPOINTS = {"kind": "waypoints", "points": [[11, 0, 0], [15, 5, 1], [10, 10, 2], [5, 5, 0]], "speed": 0.8}
+TRAJECTORY_CASES = {
+    "circle, heading": dict(trajectory={"kind": "circle", "radius": 8.0, "omega": -0.1, "phase": 0.3},
+                            actuated=("u", "v", "r"), x0=(9, 2, 0, 3.0, 0, 0, 0, 0)),
+    "helix, depth": dict(trajectory={"kind": "helix", "dive_rate": 0.05}, actuated=("u", "v", "w")),
+    "helix, depth and heading only": dict(trajectory={"kind": "helix", "dive_rate": 0.05}, actuated=("w", "r")),
+    "figure-eight, heading": dict(trajectory={"kind": "figure-eight", "a": 12.0, "b": 6.0, "omega": 0.08},
+                                  actuated=("u", "v", "r"), controller="sliding-mode"),
+    "line, depth": dict(trajectory={"kind": "line", "start": [10, 1, 0], "heading": 0.7, "speed": 0.4,
+                                    "dive_rate": 0.1}, actuated=("u", "v", "w"), controller="pid"),
+    "line, heading": dict(trajectory={"kind": "line", "start": [10, 1, 0], "heading": -2.5, "speed": 0.4},
+                          actuated=("u", "v", "r")),
+    "waypoints, heading, past the end": dict(trajectory=WAYPOINTS, actuated=("u", "v", "r"), duration=30.0),
+    "waypoints, depth, pid": dict(trajectory=WAYPOINTS, actuated=("u", "v", "w"), controller="pid",
+                                  vehicle="vu2023-consistent", duration=30.0),
+}
+
+
+@pytest.mark.parametrize("case", TRAJECTORY_CASES)
+def test_every_trajectory_kind_agrees(case):
+    s = base(**TRAJECTORY_CASES[case])
+    fast, _ = assert_agree(s)
+    assert fast.success
+
+
+ENVIRONMENTS = {
+    "constant force": dict(disturbance={"kind": "constant", "force": [1.0, -2.0, 0.5, 0.3]}),
+    "sinusoid": dict(disturbance={"kind": "sinusoid", "amplitude": [2, 1, 0.5, 0.2], "frequency": [0.3, 0.5, 1, 2],
+                                  "phase": [0, 1, 2, 3]}),
+    "random force": dict(disturbance={"kind": "random", "std": 1.5, "components": 16}, seed=3),
+    "constant current": dict(current={"kind": "constant", "speed": 0.3, "direction": 2.0}),
+    "zero current": dict(current={"kind": "constant", "speed": 0.0}),
+    "gauss-markov current": dict(current={"kind": "gauss-markov", "step": 0.7}, seed=11),
+    "everything, sampled sliding mode": dict(
+        disturbance={"kind": "random"}, current={"kind": "gauss-markov"}, seed=5, controller="sliding-mode",
+        control="sampled", control_period=0.03, model_scale={"m": 0.9, "N_r": 1.2}),
+}
+
+
+@pytest.mark.parametrize("case", ENVIRONMENTS)
+def test_every_disturbance_and_current_agrees(case):
+    fast, _ = assert_agree(base(**ENVIRONMENTS[case]))
+    assert fast.success
+
+
+def test_saturation_agrees_and_is_active():
+    fast, _ = assert_agree(base(tau_max={"u": 5.0, "v": 4.0}))
+    assert np.max(np.abs(fast.tau[:, 0])) == 5.0 and np.max(np.abs(fast.tau[:, 1])) == 4.0
+
+
+@pytest.mark.parametrize("control", ["continuous", "sampled"])
+def test_pid_anti_windup_agrees(control):
+    s = base(controller="pid", vehicle="vu2023-consistent", tau_max={"u": 8.0, "v": 8.0, "w": 3.0},
+             actuated=("u", "v", "w"), trajectory={"kind": "helix"}, x0=(16, 0, 1, 0, 0, 0, 0, 0),
+             control=control, control_period=0.07 if control == "sampled" else None)
+    fast, _ = assert_agree(s)
+    assert np.max(np.abs(fast.tau[:, 0])) == 8.0
+
+
+def test_decimated_history_and_other_step_agree():
+    fast, _ = assert_agree(base(record_every=7, dt=0.02, duration=20.06))
+    assert fast.t.size == len(range(0, 1003, 7)) + 1 and fast.t[-1] == pytest.approx(20.06)
+
+
+def test_divergence_is_reported_identically():
+    # vu2023 as printed runs away under a 200 N push that a 0.01 N actuator cannot resist
+    s = base(tau_max={"u": 0.01, "v": 0.01}, disturbance={"kind": "constant", "force": [200.0, 0, 0, 0]},
+             duration=100.0)
+    fast, ref = assert_agree(s)
+    assert not fast.success and fast.status == "diverged"
+    assert fast.message == ref.message
+    assert re.match(r"diverged at t = [0-9.]+ s: \|v\| = [0-9.e+]+ m/s exceeds 1e\+03", fast.message)
+    assert fast.t[-1] < 100.0
+
+
+# -- path selection ------------------------------------------------------------------------
+def test_presets_run_compiled_by_default():
+    r = simulate(load_scenario("paper-circle-2d").replace(duration=1.0))
+    assert r.path == "compiled" and r.message == COMPLETED_MESSAGE
+
+
+def test_callable_controller_falls_back_with_a_note():
+    s = base(controller=lambda t, eta, nu, ref: np.zeros(2), duration=1.0)
+    assert supports(s) == "the controller is a Python callable"
+    r = simulate(s)
+    assert r.path == "reference"
+    assert r.message.endswith("fell back from the compiled path: the controller is a Python callable")
+    with pytest.raises(ConfigError, match="path = 'compiled'.*Python callable") as info:
+        simulate(s.replace(path="compiled"))
+    assert info.value.field == "path"
+    with pytest.raises(ConfigError, match="compiled path cannot run"):
+        simulate_compiled(s)
+
+
+@dataclasses.dataclass(frozen=True)
+class _MyCircle(CircleTrajectory):
+    """A user-defined trajectory: the kernel does not know its code."""
+
+
+def test_what_the_kernel_cannot_run_is_named():
+    assert supports(base(integrator="dop853")) == "integrator 'dop853' is adaptive"
+    s = base(trajectory=_MyCircle(), duration=1.0)
+    assert supports(s) == "the trajectory _MyCircle has no compiled implementation"
+    assert simulate(s).path == "reference"
+
+
+def test_every_registered_part_is_compiled_or_named():
+    assert set(COMPILED_CONTROLLERS) >= {"computed-torque", "sliding-mode", "pid"}
+    for name, cls in CONTROLLERS.items():
+        reason = supports(base(controller=name))
+        assert reason is None if name in COMPILED_CONTROLLERS else (
+            reason == f"the controller {cls.__name__} has no compiled implementation")
+    for cls in TRAJECTORIES.values():
+        tr = cls(points=WAYPOINTS["points"]) if cls.kind == "waypoints" else cls()
+        assert supports(base(trajectory=tr)) is None
+    for cls in DISTURBANCES.values():
+        assert supports(base(disturbance=cls())) is None
+    for cls in CURRENTS.values():
+        assert supports(base(current=cls())) is None
+
+
+def test_kernel_cache_tracks_the_shared_model_source():
+    """The cached kernel carries the hash of the model functions it compiled; every one counts."""
+    assert set(kernel.SHARED_FUNCTIONS) == {coriolis_damping_terms, current_terms}
+    assert kernel._compiled_stamp() == kernel.DEPENDENCY_STAMP == kernel._source_stamp(*kernel.SHARED_FUNCTIONS)
+    assert kernel._source_stamp(coriolis_damping_terms) != kernel.DEPENDENCY_STAMP
+
+
+# -- floors of the paper's scenarios on the compiled path -----------------------------------
+def test_paper_floors_on_the_compiled_path():
+    c2 = simulate_compiled("paper-circle-2d")
+    assert c2.success and c2.metrics["final_position_error"] < 1e-6
+    c3 = simulate_compiled("paper-circle-3d")
+    assert np.linalg.norm(c3.eta[-1, :3] - c3.reference[-1, :3]) < 1e-6
+    disturbed = load_scenario("paper-circle-2d-disturbed")
+    smc = simulate_compiled(disturbed.replace(controller="sliding-mode")).metrics["steady_rmse_position"]
+    ct = simulate_compiled(disturbed.replace(controller="computed-torque")).metrics["steady_rmse_position"]
+    assert smc < 0.02 and ct >= 5 * smc
+
+
+# -- progress, chunks and memory -----------------------------------------------------------
+def test_progress_chunks_do_not_change_the_run():
+    # 100 000 steps in blocks of 50 000: the block boundary falls inside a hold period of 3 steps
+    s = base(controller="pid", control="sampled", control_period=0.03, duration=1000.0, record_every=50)
+    seen = []
+    chunked = simulate_compiled(s, progress=seen.append)
+    whole = simulate_compiled(s)
+    for name in ("t",) + SIGNALS:
+        np.testing.assert_array_equal(getattr(chunked, name), getattr(whole, name))
+    assert seen == sorted(seen) and seen[-1] == 1.0 and len(seen) >= 3
+
+
+def test_a_million_steps_store_only_the_decimated_history():
+    s = base(duration=10_000.0, record_every=1000)
+    assert s.n_steps == 1_000_000
+    simulate_compiled(s.replace(duration=10.0))  # warm
+    tracemalloc.start()
+    r = simulate_compiled(s)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert r.success and r.t.size == 1001 and r.t[-1] == 10_000.0
+    # a step-by-step history would hold 10^6 x 16 floats (128 MB); the run needs well under 1 MB
+    assert peak < 1_000_000
+
+
+# -- batch ---------------------------------------------------------------------------------
+def _batch_scenarios():
+    s = base(duration=10.0)
+    return [
+        s,
+        s.replace(vehicle="vu2023-consistent", controller="pid", seed=4, disturbance={"kind": "random"}),
+        s.replace(x0=(12, -1, 0, 0.5, 0.1, 0, 0, 0.01), current={"kind": "gauss-markov"}, seed=9),
+        load_scenario("paper-circle-3d").replace(duration=10.0, control="sampled", control_period=0.1),
+        load_scenario("paper-circle-2d-disturbed").replace(duration=10.0),
+        s.replace(controller=lambda t, eta, nu, ref: np.array([1.0, 0.0])),  # falls back
+        s.replace(path="reference"),
+    ]
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3])
+def test_batch_equals_single_runs_bit_for_bit(workers):
+    scenarios = _batch_scenarios()
+    batch = simulate_batch(scenarios, workers=workers)
+    assert [r.path for r in batch] == ["compiled"] * 5 + ["reference"] * 2
+    for s, r in zip(scenarios, batch):
+        single = simulate_compiled(s) if r.path == "compiled" else simulate(s)
+        assert r.scenario is s and r.message == single.message
+        for name in ("t",) + SIGNALS:
+            np.testing.assert_array_equal(getattr(r, name), getattr(single, name))
+        assert r.metrics == single.metrics
+
+
+def test_batch_accepts_preset_names_and_checks_its_input():
+    (r,) = simulate_batch(["paper-circle-2d"])
+    assert r.path == "compiled" and r.t[-1] == 400.0
+    assert simulate_batch([]) == []
+    bad = base(controller=lambda t, eta, nu, ref: np.zeros(2), path="compiled")
+    with pytest.raises(ConfigError, match=r"scenarios\[1\] has path = 'compiled'"):
+        simulate_batch([base(), bad])
+    with pytest.raises(ConfigError, match="workers"):
+        simulate_batch([base()], workers=0)
+    with pytest.raises(TypeError, match="workers"):
+        simulate_batch([base()], workers=1.5)
+
