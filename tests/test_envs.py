@@ -1,6 +1,8 @@
 """``auvsim.envs.TrackingEnv`` against Gymnasium's own checker and independent integrations."""
 
+import dataclasses
 import math
+import sys
 import warnings
 
 import numpy as np
@@ -12,7 +14,11 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 from auvsim import ConfigError, load_scenario, rhs  # noqa: E402
+from auvsim.currents import ConstantCurrent  # noqa: E402
+from auvsim.disturbances import ConstantDisturbance  # noqa: E402
 from auvsim.envs import DEFAULT_TAU_MAX, ENV_ID, OBSERVATION_NAMES, RewardWeights, TrackingEnv  # noqa: E402
+from auvsim.envs.tracking import _rk4_held  # noqa: E402
+from auvsim.simulator import ClosedLoop  # noqa: E402
 
 QUIET = dict(position_spread=0.0, heading_spread=0.0, velocity_spread=0.0, current_speed=0.0)
 
@@ -165,3 +171,124 @@ def test_bad_action_and_reset_option_are_refused():
         env.step(np.zeros(3))
     with pytest.raises(ConfigError, match="options"):
         env.reset(options={"start": 1})
+
+
+# -- execution path: the compiled stepper against the NumPy one ---------------------------------------
+HeldStepper = pytest.importorskip("auvsim.fast").HeldStepper
+GRID_CURRENT = {"kind": "gauss-markov", "speed": 0.3, "speed_std": 0.1, "direction_std": 0.5, "step": 0.7}
+EPISODES = {
+    "random force, drawn constant current": dict(
+        scenario=load_scenario("lqr-circle").replace(disturbance={"kind": "random", "std": 3.0}), kwargs={}),
+    "sinusoid force, gauss-markov current on a grid": dict(
+        scenario=load_scenario("lqr-circle").replace(disturbance={"kind": "sinusoid"}, current=GRID_CURRENT),
+        kwargs=dict(current_speed=None)),
+    "heading actuated, line, both": dict(
+        scenario=load_scenario("lqr-line").replace(actuated=("u", "v", "r"), disturbance={"kind": "random"},
+                                                   current=GRID_CURRENT),
+        kwargs=dict(current_speed=None, control_period=0.05)),
+}
+
+
+def _episode(env, seed):
+    """Every state, observation and reward of one episode under seeded random actions."""
+    env.action_space.seed(seed)
+    obs, _ = env.reset(seed=seed)
+    states, observations, rewards = [env.state], [obs], []
+    while True:
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        states.append(env.state)
+        observations.append(obs)
+        rewards.append(reward)
+        if terminated or truncated:
+            return np.array(states), np.array(observations), np.array(rewards)
+
+
+@pytest.mark.parametrize("case", EPISODES)
+def test_compiled_and_reference_steps_are_bit_identical_over_an_episode(case):
+    s, kwargs = EPISODES[case]["scenario"], EPISODES[case]["kwargs"]
+    fast = TrackingEnv(s, time_limit=8.0, **kwargs)
+    slow = TrackingEnv(s.replace(path="reference"), time_limit=8.0, **kwargs)
+    assert (fast.path, slow.path) == ("compiled", "reference")
+    a, b = _episode(fast, 3), _episode(slow, 3)
+    assert len(a[2]) == fast.max_steps  # a whole episode, to truncation
+    assert np.ptp(a[0][:, 0]) > 1.0  # the vehicle moved
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_held_stepper_equals_rk4_on_plant_rhs_with_disturbance_and_grid_current():
+    s = load_scenario("lqr-line").replace(actuated=("u", "v", "w"), disturbance={"kind": "random", "std": 2.0},
+                                          current=GRID_CURRENT, seed=4, duration=30.0)
+    loop = ClosedLoop.from_scenario(s)
+    assert loop.current.speed.size > 2 and loop.disturbance.amplitude.shape[0] > 1
+    stepper = HeldStepper.from_scenario(s)
+    rng = np.random.default_rng(1)
+    x_fast = x_ref = np.array([0.5, 1.0, -0.5, 0.2, 0.3, -0.1, 0.05, 0.02])
+    for k in range(40):  # 0.37 s per call: calls start between the current's samples
+        tau = rng.uniform(-40.0, 40.0, size=3)
+        x_in, x_copy = x_fast, x_fast.copy()
+        x_fast = stepper.step(x_in, tau, 0.37 * k, 0.0185, 20)
+        np.testing.assert_array_equal(x_in, x_copy)  # the input is not modified
+        x_ref = _rk4_held(loop.plant_rhs, 0.37 * k, x_ref, tau, 0.0185, 20)
+        np.testing.assert_array_equal(x_fast, x_ref)
+    assert np.abs(x_fast - x_copy).max() > 0.1
+    same = stepper.step(x_fast, tau, 1.0, 0.01, 0)  # no step: the state itself, in a new array
+    assert same is not x_fast
+    np.testing.assert_array_equal(same, x_fast)
+
+
+def test_without_the_compiled_path_the_env_falls_back_to_the_same_steps(monkeypatch):
+    compiled = _episode(TrackingEnv(time_limit=2.0), 5)
+    monkeypatch.setitem(sys.modules, "auvsim.fast", None)  # as when numba is missing
+    env = TrackingEnv(time_limit=2.0)
+    assert env.path == "reference"
+    for x, y in zip(compiled, _episode(env, 5)):
+        np.testing.assert_array_equal(x, y)
+    with pytest.raises(ConfigError, match="path = 'compiled'.*numba") as info:
+        TrackingEnv(load_scenario("lqr-circle").replace(path="compiled"))
+    assert info.value.field == "path"
+
+
+@dataclasses.dataclass(frozen=True)
+class _MyPush(ConstantDisturbance):
+    """A user-defined disturbance: the kernel does not know its code."""
+
+
+@dataclasses.dataclass(frozen=True)
+class _MyCurrent(ConstantCurrent):
+    """A user-defined current: the kernel does not know its code."""
+
+
+def test_a_plant_the_kernel_cannot_step_uses_the_reference_path():
+    s = load_scenario("lqr-circle").replace(disturbance=_MyPush(force=(1.0, 0.0, 0.0, 0.0)))
+    env = TrackingEnv(s, time_limit=1.0)
+    assert env.path == "reference"
+    env.reset(seed=0)
+    assert not env.step(np.zeros(2))[2]
+    with pytest.raises(ConfigError, match="disturbance _MyPush has no compiled implementation") as info:
+        TrackingEnv(s.replace(path="compiled"))
+    assert info.value.field == "path"
+    with pytest.raises(ConfigError, match="disturbance _MyPush") as info:
+        HeldStepper.from_scenario(s)
+    assert info.value.field == "path"
+    # a scenario's current counts only when the episodes keep it (current_speed=None)
+    s = load_scenario("lqr-circle").replace(current=_MyCurrent())
+    assert TrackingEnv(s).path == "compiled"
+    assert TrackingEnv(s, current_speed=None).path == "reference"
+
+
+@pytest.mark.parametrize("field,value,error", [
+    ("x", np.zeros(7), ConfigError),
+    ("tau_a", np.zeros(3), ConfigError),
+    ("t0", "now", TypeError),
+    ("dt", 0.0, ConfigError),
+    ("dt", float("nan"), ConfigError),
+    ("n_sub", -1, ConfigError),
+    ("n_sub", 2.5, TypeError),
+])
+def test_held_stepper_refuses_bad_arguments_by_name(field, value, error):
+    stepper = HeldStepper.from_scenario("lqr-circle")
+    call = {"x": np.zeros(8), "tau_a": np.zeros(2), "t0": 0.0, "dt": 0.01, "n_sub": 10, field: value}
+    with pytest.raises(error, match=field) as info:
+        stepper.step(**call)
+    assert info.value.field == field

@@ -14,6 +14,8 @@ import tracemalloc
 
 import numpy as np
 import pytest
+from numba.core.caching import NullCache
+from numba.core.registry import CPUDispatcher
 
 from auvsim import load_scenario, scenario_presets, simulate
 from auvsim.controllers import CONTROLLERS
@@ -119,6 +121,42 @@ def test_every_disturbance_and_current_agrees(case):
     assert fast.success
 
 
+# -- lqr: the law packed from the built design ---------------------------------------------------
+_MODEL_ERROR = {k: 0.8 for k in ("m", "X_u", "X_uu", "Y_v", "Y_vv", "Z_w", "Z_ww", "N_r", "N_rr")}
+LQR_CASES = {
+    "lqr-line": ("lqr-line", {}),
+    "lqr-circle": ("lqr-circle", {}),
+    "lqr-circle, current and model error": ("lqr-circle", dict(
+        current={"kind": "constant", "speed": 0.2, "direction": 0.785398163397448}, model_scale=_MODEL_ERROR)),
+    "lqr-line, perturbed start, random force": ("lqr-line", dict(
+        x0=(1.0, 3.0, 0.0, -0.4, 0.2, -0.1, 0.0, 0.03), disturbance={"kind": "random", "std": 2.0}, seed=8)),
+    "uvr circle, heading": ("lqr-circle", dict(actuated=("u", "v", "r"), x0=(11, 0.5, 0, 1.0, 0, 0, 0, 0))),
+    "uvw helix, depth": ("lqr-circle", dict(actuated=("u", "v", "w"), x0=(11, 0.5, -1, 0.3, 0, 0, 0, 0),
+                                            trajectory={"kind": "helix", "omega": -0.05, "dive_rate": 0.02})),
+    "wr line, sampled and saturated": ("lqr-line", dict(actuated=("w", "r"), x0=(1, -2, 1.5, 0, 0, 0, 0, 0),
+                                                        control="sampled", control_period=0.05,
+                                                        tau_max={"w": 5.0, "r": 0.5})),
+}
+
+
+@pytest.mark.parametrize("case", LQR_CASES)
+def test_lqr_agrees_bit_for_bit(case):
+    preset, changes = LQR_CASES[case]
+    s = load_scenario(preset).replace(**{"duration": 20.0, **changes})
+    assert supports(s) is None
+    fast, ref = assert_agree(s)
+    assert fast.success
+    for name in SIGNALS:  # the kernel repeats the law's operations in the law's order
+        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
+
+
+def test_lqr_presets_track_to_round_off_on_the_compiled_path():
+    r = simulate(load_scenario("lqr-circle").replace(duration=60.0))
+    assert r.path == "compiled"
+    e = np.linalg.norm(r.eta[:, :2] - r.reference[:, :2], axis=1)
+    assert e[0] > 0.9 and e[-1] < 1e-6
+
+
 def test_saturation_agrees_and_is_active():
     fast, _ = assert_agree(base(tau_max={"u": 5.0, "v": 4.0}))
     assert np.max(np.abs(fast.tau[:, 0])) == 5.0 and np.max(np.abs(fast.tau[:, 1])) == 4.0
@@ -200,6 +238,14 @@ def test_kernel_cache_tracks_the_shared_model_source():
     assert set(kernel.SHARED_FUNCTIONS) == {coriolis_damping_terms, current_terms}
     assert kernel._compiled_stamp() == kernel.DEPENDENCY_STAMP == kernel._source_stamp(*kernel.SHARED_FUNCTIONS)
     assert kernel._source_stamp(coriolis_damping_terms) != kernel.DEPENDENCY_STAMP
+
+
+def test_every_cached_kernel_is_recompiled_on_a_stale_stamp():
+    """A disk-cached function left out of CACHED_FUNCTIONS would keep a stale copy of the model."""
+    cached = {name for name, obj in vars(kernel).items()
+              if isinstance(obj, CPUDispatcher) and not isinstance(obj._cache, NullCache)}
+    assert cached == {"_compiled_stamp", "advance", "advance_held"}
+    assert {f.__name__ for f in kernel.CACHED_FUNCTIONS} == cached
 
 
 # -- floors of the paper's scenarios on the compiled path -----------------------------------

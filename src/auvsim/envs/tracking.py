@@ -36,9 +36,16 @@ Reset
     direction; the scenario's disturbance is realised from the same seed.
     ``options={"x0": [...]}`` sets the initial state instead.
 
-The plant is stepped by :meth:`auvsim.simulator.ClosedLoop.plant_rhs` (the
-reference NumPy path): the compiled kernel of :mod:`auvsim.fast` integrates
-its own closed loop and has no entry point that holds an external force.
+Execution path
+    The plant is stepped on the compiled path when it is available
+    (:class:`auvsim.fast.HeldStepper`: every substep of a step in one Numba
+    call), else by :func:`_rk4_held` on
+    :meth:`auvsim.simulator.ClosedLoop.plant_rhs` (the NumPy reference path),
+    for instance without Numba.  Both give bit-identical states.  The
+    scenario's ``path`` chooses: ``"auto"`` (default) the compiled path when
+    it is available, ``"reference"`` always NumPy, ``"compiled"`` the
+    compiled path or a :class:`~auvsim.errors.ConfigError`.  :attr:`TrackingEnv.path`
+    says which one the environment uses.
 """
 
 from __future__ import annotations
@@ -59,7 +66,7 @@ from ..controllers import ComputedTorque
 from ..currents import ConstantCurrent, NoCurrent
 from ..errors import ConfigError, ConfigTypeError
 from ..scenario import Scenario, load_scenario
-from ..simulator import ClosedLoop, divergence_message
+from ..simulator import ClosedLoop, _ReferenceTable, divergence_message
 from ..state import DOF_INDEX
 
 __all__ = ["TrackingEnv", "RewardWeights", "OBSERVATION_NAMES", "DEFAULT_TAU_MAX", "DEFAULT_SCENARIO"]
@@ -118,6 +125,39 @@ def _weights(value) -> RewardWeights:
                           field="reward_weights")
 
 
+def _compiled_stepper():
+    """``(HeldStepper, plant_supports)`` of :mod:`auvsim.fast`, or None when it is not available."""
+    try:
+        from ..fast import HeldStepper
+        from ..fast.pack import plant_supports
+    except ImportError:
+        return None
+    return HeldStepper, plant_supports
+
+
+def _step_path(s: Scenario):
+    """``("compiled", HeldStepper)`` or ``("reference", None)`` for the scenario's ``path``.
+
+    Raises
+    ------
+    ConfigError
+        ``path = "compiled"`` when the compiled path is missing or cannot step this plant.
+    """
+    if s.path == "reference":
+        return "reference", None
+    compiled = _compiled_stepper()
+    if compiled is None:
+        reason = "the compiled kernel is not available (is numba installed?)"
+    else:
+        stepper, plant_supports = compiled
+        reason = plant_supports(s)
+        if reason is None:
+            return "compiled", stepper
+    if s.path == "compiled":
+        raise ConfigError(f"path = 'compiled' but the environment cannot step on it: {reason}", field="path")
+    return "reference", None
+
+
 def _rk4_held(f, t: float, x: np.ndarray, tau_a: np.ndarray, dt: float, n: int) -> np.ndarray:
     """``n`` classic RK4 steps of ``x' = f(t, x, tau_a)`` with ``tau_a`` held."""
     h2 = 0.5 * dt
@@ -158,6 +198,12 @@ class TrackingEnv(gym.Env):
         Termination threshold on every body velocity [m/s, rad/s]; default 10.
     reward_weights : RewardWeights or mapping, optional
     render_mode : None or "rgb_array"
+
+    Attributes
+    ----------
+    path : str
+        ``"compiled"`` or ``"reference"``: how :meth:`step` integrates the
+        plant (chosen from the scenario's ``path``, see the module notes).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -206,6 +252,9 @@ class TrackingEnv(gym.Env):
             raise ConfigError(f"render_mode must be None or one of {self.metadata['render_modes']}, "
                               f"got {render_mode!r}", field="render_mode")
         self.render_mode = render_mode
+        # the scenario's current matters only when it is kept; otherwise episodes draw a built-in one
+        kept = s if self.current_speed is None else s.replace(current=NoCurrent())
+        self.path, self._stepper_class = _step_path(kept)
 
         self.actuated = s.actuated
         self.tau_max = np.array([s.tau_max[DOF_INDEX[d]] if math.isfinite(s.tau_max[DOF_INDEX[d]])
@@ -217,6 +266,9 @@ class TrackingEnv(gym.Env):
                         dtype=np.float32)
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._loop: ClosedLoop | None = None
+        # the reference at every step time k * control_period, evaluated in vectorised blocks
+        self._reference = _ReferenceTable(s.trajectory, 2.0 * self.control_period)
+        self._stepper = None
         self._x = np.zeros(8)
         self._steps = 0
         self._path: list[tuple[float, float]] = []
@@ -247,8 +299,9 @@ class TrackingEnv(gym.Env):
         x[4:] += rng.uniform(-self.velocity_spread, self.velocity_spread, size=4)
         return x
 
-    def _errors(self, t: float, x: np.ndarray):
-        eta_d, eta_d_dot, _ = self.scenario.trajectory.evaluate(t)
+    def _errors(self, step: int, x: np.ndarray):
+        """Observation entries, position error and heading error at ``t = step * control_period``."""
+        eta_d, eta_d_dot, _ = self._reference.at(step)
         c, s = math.cos(x[3]), math.sin(x[3])
         ex, ey = x[0] - eta_d[0], x[1] - eta_d[1]
         u_d, v_d = c * eta_d_dot[0] + s * eta_d_dot[1], -s * eta_d_dot[0] + c * eta_d_dot[1]
@@ -290,10 +343,11 @@ class TrackingEnv(gym.Env):
         episode = self.scenario.replace(x0=tuple(x0), current=current, duration=max(self.scenario.duration,
                                         self.time_limit), seed=int(self.np_random.integers(0, 2**31 - 1)))
         self._loop = ClosedLoop.from_scenario(episode)
+        self._stepper = None if self._stepper_class is None else self._stepper_class.from_loop(self._loop)
         self._x = x0
         self._steps = 0
         self._path = [(float(x0[0]), float(x0[1]))]
-        obs, position_error, e_psi = self._errors(0.0, x0)
+        obs, position_error, e_psi = self._errors(0, x0)
         return self._observation(obs), self._info(position_error, e_psi, np.zeros(len(self.actuated)), False)
 
     def step(self, action):
@@ -304,13 +358,16 @@ class TrackingEnv(gym.Env):
             raise ConfigError(f"action must have {self.action_space.shape[0]} entries (one per actuated DOF "
                               f"{list(self.actuated)}), got {a.size}", field="action")
         tau_a = a * self.tau_max
-        x = _rk4_held(self._loop.plant_rhs, self.t, self._x, tau_a, self.scenario.dt, self.substeps)
+        if self._stepper is not None:
+            x = self._stepper.step(self._x, tau_a, self.t, self.scenario.dt, self.substeps)
+        else:
+            x = _rk4_held(self._loop.plant_rhs, self.t, self._x, tau_a, self.scenario.dt, self.substeps)
         self._steps += 1
         diverged = divergence_message(self.t, x) is not None
         if not diverged:
             self._x = x
             self._path.append((float(x[0]), float(x[1])))
-        obs, position_error, e_psi = self._errors(self.t, self._x)
+        obs, position_error, e_psi = self._errors(self._steps, self._x)
         diverged = (diverged or position_error > self.max_position_error
                     or float(np.max(np.abs(self._x[4:]))) > self.max_speed)
         w = self.reward_weights

@@ -7,7 +7,8 @@ time grid, signals, metrics and divergence messages, to round-off), with
 ``path="compiled"``.  :func:`auvsim.simulate` uses it automatically when
 :func:`supports` accepts the scenario.  :func:`simulate_batch` runs many
 scenarios on a pool of threads, each calling the kernel with the GIL
-released.
+released.  :class:`HeldStepper` steps the plant alone with an actuated force
+held from outside (the Gymnasium environment's path).
 
 The kernel is compiled once and cached on disk (Numba's ``cache=True``, in
 ``__pycache__`` beside the source or under ``NUMBA_CACHE_DIR``), so only the
@@ -35,9 +36,10 @@ except ImportError:
 except Exception as exc:  # a Numba that cannot build the kernel: auvsim.simulate falls back
     raise ImportError(f"the compiled kernel could not be built: {type(exc).__name__}: {exc}") from exc
 from . import pack as _pack
+from .held import HeldStepper
 from .pack import Packed, supports
 
-__all__ = ["simulate_compiled", "simulate_batch", "supports", "COMPLETED_MESSAGE"]
+__all__ = ["simulate_compiled", "simulate_batch", "supports", "HeldStepper", "COMPLETED_MESSAGE"]
 
 #: ``result.message`` of a completed compiled run.
 COMPLETED_MESSAGE = "completed on the compiled (Numba) path"

@@ -1,6 +1,6 @@
-"""The compiled closed-loop RK4 kernel (Numba, cached on disk).
+"""The compiled RK4 kernels (Numba, cached on disk).
 
-One function, :func:`advance`, integrates a packed scenario (see
+:func:`advance` integrates a packed scenario's closed loop (see
 :mod:`auvsim.fast.pack`) from step ``n0`` to step ``n1`` and writes the
 recorded samples into preallocated arrays.  It is the same algorithm as the
 reference path's ``_run_rk4`` (classic RK4 with the stage times ``t``,
@@ -10,22 +10,26 @@ in continuous control, or every ``control_period`` with a zero-order hold and
 with scalars and fixed work arrays, with the same order of floating-point
 operations, so that both paths agree to round-off.  ``fastmath`` is off.
 
+:func:`advance_held` integrates the plant alone, with an actuated force held
+from outside (a Gymnasium agent's action), through the same stage and plant
+code (:func:`_plant`: disturbance, current, Eq. 10-14) as :func:`advance`.
+
 What is packed where
 --------------------
-Everything the kernel reads is in two flat arrays: ``fb`` (float64) and
+Everything the kernels read is in two flat arrays: ``fb`` (float64) and
 ``ib`` (int64), laid out by the ``F_*`` and ``I_*`` offsets below.  Variable
 length data (disturbance sinusoids, current samples, waypoint spline, heading
-table) follow the fixed part of ``fb`` at offsets stored in ``ib``.  Trajectory
-and controller kinds are small integers (``TRAJ_*``, ``CTRL_*``) that
-:mod:`auvsim.fast.pack` maps from the Python registries.
+table, LQR gain matrix) follow the fixed part of ``fb`` at offsets stored in
+``ib``.  Trajectory and controller kinds are small integers (``TRAJ_*``,
+``CTRL_*``) that :mod:`auvsim.fast.pack` maps from the Python registries.
 
 The Coriolis-damping force ``(C + D) nu`` of Eq. (13)-(14) and the current's
 body-frame terms are not written again here: the reference path's scalar
 functions (:data:`SHARED_FUNCTIONS`, from :mod:`auvsim.model`) are compiled
-into the kernel, the vehicle given as a named tuple of its parameters.  Numba's
+into the kernels, the vehicle given as a named tuple of its parameters.  Numba's
 disk cache does not notice edits in other files, so :data:`DEPENDENCY_STAMP`
 (a hash of their source) is compiled into the cache and checked on import; a
-mismatch recompiles the kernel.
+mismatch recompiles every function of :data:`CACHED_FUNCTIONS`.
 """
 
 from __future__ import annotations
@@ -42,7 +46,8 @@ from numba.extending import intrinsic
 
 from ..model import coriolis_damping_terms, current_terms
 
-__all__ = ["advance", "VEHICLE_KEYS", "SHARED_FUNCTIONS", "DEPENDENCY_STAMP"]
+__all__ = ["advance", "advance_held", "VEHICLE_KEYS", "SHARED_FUNCTIONS", "DEPENDENCY_STAMP",
+           "CACHED_FUNCTIONS"]
 
 #: Vehicle parameters read by :func:`auvsim.model.coriolis_damping_terms`, in packed order.
 VEHICLE_KEYS = ("m", "xg", "yg", "X_udot", "X_wdot", "Y_vdot", "Y_rdot", "X_u", "X_uu",
@@ -80,7 +85,8 @@ I_OFF_WP = 32      # fb offset of breaks (K+1), coefficients (K x 6 x 3), first 
 I_HEAD_N = 33      # waypoint heading table length
 I_OFF_HEAD = 34    # fb offset of heading times (n) then values (n)
 I_TRACKED = 35     # 4 slots: 1 when output x, y, z, psi is tracked
-I_SIZE = 39
+I_OFF_GAIN_MATRIX = 39  # fb offset of the LQR gain K (n_act x 2 n_act, row major)
+I_SIZE = 40
 
 # -- float layout (fb) ----------------------------------------------------------------------
 F_DT = 0           # dt [s]
@@ -102,7 +108,7 @@ F_CUR = 106        # step, Vc (2), Vc_dot (2) of a constant current
 F_SIZE = 111
 
 TRAJ_CIRCLE, TRAJ_EIGHT, TRAJ_LINE, TRAJ_WAYPOINTS = 0, 1, 2, 3
-CTRL_COMPUTED_TORQUE, CTRL_SLIDING_MODE, CTRL_PID = 0, 1, 2
+CTRL_COMPUTED_TORQUE, CTRL_SLIDING_MODE, CTRL_PID, CTRL_LQR = 0, 1, 2, 3
 CUR_NONE, CUR_CONSTANT, CUR_GRID = 0, 1, 2
 #: Spline order of a waypoint path (quintic).
 WP_ORDER = 6
@@ -353,12 +359,75 @@ def _pid(fb, ib, S, c, s, U, u, W):
 
 
 @_inline
+def _model_force(fb, ib, model, u0, v0, w0, r0, W, oa, U, u):
+    """``tau_a = M_bar a + n1 - M12 M22^-1 n2`` with ``n = (C + D) nu`` of the model at
+    ``nu = (u0, v0, w0, r0)`` and the body accelerations ``a`` at W[oa:oa + n_act], into U[u] (Eq. 18).
+
+    The arithmetic of :func:`auvsim.controllers.tracking.model_force`.
+    """
+    n = _cd_terms(model, u0, v0, w0, r0)
+    nact, nun = ib[I_NACT], ib[I_NUN]
+    for i in range(nact):
+        force = n[ib[I_IDX1 + i]]
+        for jj in range(nun):
+            force -= fb[F_K + i * nun + jj] * n[ib[I_IDX2 + jj]]
+        for jj in range(nact):
+            force += fb[F_MBAR + i * nact + jj] * W[oa + jj]
+        U[u, i] = force
+
+
+@_inline
+def _lqr(fb, ib, model, S, R, j, c, s, U, u, W):
+    """LQR: ``tau_a = tau_ff - K [e; eps]`` (:mod:`auvsim.controllers.lqr`), operation for operation.
+
+    Reads the output errors W[0:4] (x-y earth frame, depth, wrapped heading)
+    that :func:`_control` has formed as the law's ``_error_state`` does.
+    W[8:8 + 2 n] the error state ``[e; eps]`` in the design's order, W[14:14 + n]
+    the reference body accelerations, W[20:24] ``nu_ref`` (the reference
+    velocity in the body frame on the actuated DOF, the measured one elsewhere).
+    """
+    uu, v, w, r = S[4, 4], S[4, 5], S[4, 6], S[4, 7]
+    nact = ib[I_NACT]
+    W[20], W[21], W[22], W[23] = uu, v, w, r
+    if ib[I_HORIZ]:
+        iu, iv = ib[I_IU], ib[I_IV]
+        ex, ey, dx, dy = W[0], W[1], R[j, 4], R[j, 5]
+        W[8 + iu] = c * ex + s * ey
+        W[8 + iv] = -s * ex + c * ey
+        W[20] = c * dx + s * dy
+        W[21] = -s * dx + c * dy
+        W[8 + nact + iu] = uu - W[20]
+        W[8 + nact + iv] = v - W[21]
+        # body_accelerations: the frame turns at the measured yaw rate, applied to the reference velocity
+        px, py = R[j, 8], R[j, 9]
+        W[14 + iu] = c * px + s * py + r * W[21]
+        W[14 + iv] = -s * px + c * py - r * W[20]
+    for row in range(2, 4):  # depth (w) and heading (r): the output is the integral of the velocity
+        if ib[I_TRACKED + row]:
+            col = ib[I_IW] if row == 2 else ib[I_IR]
+            W[20 + row] = R[j, 4 + row]
+            W[8 + col] = W[row]
+            W[8 + nact + col] = S[4, 4 + row] - W[20 + row]
+            W[14 + col] = R[j, 8 + row]
+    _model_force(fb, ib, model, W[20], W[21], W[22], W[23], W, 14, U, u)
+    # tau[i] -= sum(k * x for k, x in zip(K[i], x)): a sum from 0 in order (Python 3.11's sum of floats)
+    ok = ib[I_OFF_GAIN_MATRIX]
+    nx = 2 * nact
+    for i in range(nact):
+        acc = 0.0
+        for jj in range(nx):
+            acc = acc + fb[ok + i * nx + jj] * W[8 + jj]
+        U[u, i] = U[u, i] - acc
+
+
+@_inline
 def _control(fb, ib, model, S, R, j, c, s, U, u, W):
     """Saturated actuated force and controller-state derivative at the stage state S[4].
 
     ``R[j]`` is the reference, ``c``, ``s`` cos and sin of the heading.  W[0:4]
     holds the output errors, W[4:8] their rates; for the tracking laws W[8:12]
-    the commanded output accelerations and W[12:16] the body accelerations.
+    the commanded output accelerations and W[12:16] the body accelerations;
+    :func:`_pid` and :func:`_lqr` say what else they use.
     """
     kind = ib[I_CTRL]
     g = F_GAIN
@@ -377,6 +446,8 @@ def _control(fb, ib, model, S, R, j, c, s, U, u, W):
         W[7] = r - R[j, 7]
     if kind == CTRL_PID:
         _pid(fb, ib, S, c, s, U, u, W)
+    elif kind == CTRL_LQR:
+        _lqr(fb, ib, model, S, R, j, c, s, U, u, W)
     else:
         for row in range(4):
             if ib[I_TRACKED + row]:
@@ -398,16 +469,7 @@ def _control(fb, ib, model, S, R, j, c, s, U, u, W):
             W[12 + ib[I_IW]] = W[10]
         if ib[I_HEADING]:
             W[12 + ib[I_IR]] = W[11]
-        # tau_a = M_bar a + n1 - M12 M22^-1 n2 with n = (C + D) nu of the model (Eq. 18)
-        n = _cd_terms(model, uu, v, w, r)
-        nact, nun = ib[I_NACT], ib[I_NUN]
-        for i in range(nact):
-            force = n[ib[I_IDX1 + i]]
-            for jj in range(nun):
-                force -= fb[F_K + i * nun + jj] * n[ib[I_IDX2 + jj]]
-            for jj in range(nact):
-                force += fb[F_MBAR + i * nact + jj] * W[12 + jj]
-            U[u, i] = force
+        _model_force(fb, ib, model, uu, v, w, r, W, 12, U, u)
     if ib[I_SAT]:
         for i in range(ib[I_NACT]):
             hi = fb[F_TAU_MAX + i]
@@ -482,6 +544,28 @@ def _plant(fb, ib, plant, t, S, c, s, U, u, W, out):
     S[out, 5] = fb[m + 4] * g0 + fb[m + 5] * g1 + fb[m + 6] * g2 + fb[m + 7] * g3 + dvc
     S[out, 6] = fb[m + 8] * g0 + fb[m + 9] * g1 + fb[m + 10] * g2 + fb[m + 11] * g3
     S[out, 7] = fb[m + 12] * g0 + fb[m + 13] * g1 + fb[m + 14] * g2 + fb[m + 15] * g3
+
+
+# -- RK4: stage states and the update, shared by advance and advance_held -------------------
+@_inline
+def _stage_state(X, S, st, nx, h2, dt):
+    """The state of RK4 stage ``st`` into S[4, 0:nx]: X, X + h2 k1, X + h2 k2, X + dt k3."""
+    if st == 0:
+        for i in range(nx):
+            S[4, i] = X[i]
+    elif st == 3:
+        for i in range(nx):
+            S[4, i] = X[i] + dt * S[2, i]
+    else:
+        for i in range(nx):
+            S[4, i] = X[i] + h2 * S[st - 1, i]
+
+
+@_inline
+def _rk4_update(X, S, nx, dt6):
+    """``X += dt/6 (k1 + 2 k2 + 2 k3 + k4)`` in place, summed left to right as NumPy does."""
+    for i in range(nx):
+        X[i] = X[i] + dt6 * (S[0, i] + 2.0 * S[1, i] + 2.0 * S[2, i] + S[3, i])
 
 
 _SIGNATURE = types.UniTuple(types.int64, 2)(
@@ -560,17 +644,12 @@ def advance(fb, ib, X, hold, n0, n1, out_t, out_eta, out_nu, out_tau, k):
         for j in range(j0, j1):
             _reference(fb, ib, (2 * n + j) * h2, R, j)
         for st in range(4):
+            _stage_state(X, S, st, nx, h2, dt)
             if st == 0:
-                for i in range(nx):
-                    S[4, i] = X[i]
                 ts, j = t, 0
             elif st == 3:
-                for i in range(nx):
-                    S[4, i] = X[i] + dt * S[2, i]
                 ts, j = t + dt, 2
             else:
-                for i in range(nx):
-                    S[4, i] = X[i] + h2 * S[st - 1, i]
                 ts, j = t + h2, 1
             c = math.cos(S[4, 3])
             s = math.sin(S[4, 3])
@@ -598,8 +677,7 @@ def advance(fb, ib, X, hold, n0, n1, out_t, out_eta, out_nu, out_tau, k):
                 S[st, i] = 0.0 if sampled else U[u, i - 4]
         if done:
             break
-        for i in range(nx):
-            X[i] = X[i] + dt6 * (S[0, i] + 2.0 * S[1, i] + 2.0 * S[2, i] + S[3, i])
+        _rk4_update(X, S, nx, dt6)
         if sampled and nz > 0 and n + 1 == next_hold:
             for i in range(nz):
                 X[8 + i] = X[8 + i] + period * U[0, 4 + i]
@@ -618,6 +696,65 @@ def advance(fb, ib, X, hold, n0, n1, out_t, out_eta, out_nu, out_tau, k):
     return status, k
 
 
+_HELD_SIGNATURE = types.void(
+    types.float64[::1], types.int64[::1], types.float64[::1], types.float64[::1],
+    types.float64, types.float64, types.int64,
+)
+
+
+@njit(_HELD_SIGNATURE, cache=True, nogil=True, _nrt=False)
+def advance_held(fb, ib, X, tau_a, t0, dt, n_sub):
+    """Integrate the plant over ``n_sub`` RK4 steps with the actuated force held, in place.
+
+    Step ``k`` starts at ``t0 + k dt``; its stages are those of
+    :func:`advance` (:func:`_stage_state`, :func:`_plant` with the
+    disturbance and the current at the stage time, :func:`_rk4_update`)
+    without a controller.  Only the plant's part of the packed arrays is read
+    (:func:`auvsim.fast.pack.pack_plant`).
+
+    Parameters
+    ----------
+    fb, ib : ndarray
+        The packed plant (float64 and int64).
+    X : ndarray, shape (8,)
+        State ``[x, y, z, psi, u, v, w, r]`` at ``t0``; on return the state at ``t0 + n_sub dt``.
+    tau_a : ndarray, shape (n_actuated,)
+        Force on the actuated DOF, in model order [N, N m].
+    t0, dt : float
+        Start time and step [s].
+    n_sub : int
+        Number of RK4 steps.
+    """
+    nact = ib[I_NACT]
+    h2 = 0.5 * dt
+    dt6 = dt / 6.0
+    plant = _vehicle(fb, F_PLANT)
+    S = _scratch(5, NX_MAX)
+    U = _scratch(2, 8)
+    W = _scratch(1, 32)[0]
+    for i in range(5):
+        for j in range(NX_MAX):
+            S[i, j] = 0.0
+    for i in range(32):
+        W[i] = 0.0
+    for i in range(8):
+        U[0, i] = 0.0
+        U[1, i] = 0.0
+    for i in range(nact):
+        U[0, i] = tau_a[i]
+    for k in range(n_sub):
+        tk = t0 + k * dt
+        for st in range(4):
+            _stage_state(X, S, st, 8, h2, dt)
+            ts = tk if st == 0 else tk + dt if st == 3 else tk + h2
+            _plant(fb, ib, plant, ts, S, math.cos(S[4, 3]), math.sin(S[4, 3]), U, 0, W, st)
+        _rk4_update(X, S, 8, dt6)
+
+
+#: Every cached compiled function of this module: all are recompiled when a dependency changed.
+CACHED_FUNCTIONS = (_compiled_stamp, advance, advance_held)
+
 if _compiled_stamp() != DEPENDENCY_STAMP:  # the disk cache predates an edit of a dependency
-    _compiled_stamp.recompile()
-    advance.recompile()
+    for _function in CACHED_FUNCTIONS:
+        _function.recompile()
+    del _function

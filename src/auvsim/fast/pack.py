@@ -7,6 +7,8 @@ current from the run's seed), then flattened into ``fb`` (float64) and ``ib``
 (int64) with the layout of :mod:`auvsim.fast.kernel`.  Trajectories and
 controllers become integer kinds through the registries below, keyed by the
 built-in classes; anything else is not supported (see :func:`supports`).
+:func:`pack_plant` packs the plant alone (vehicle, split, disturbance,
+current), for :func:`auvsim.fast.kernel.advance_held`.
 
 Products of constants that the reference path forms in Python before
 multiplying an array (``-R * omega**2`` ...) are formed here the same way, so
@@ -21,9 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..controllers import PID, CallableController, ComputedTorque, SlidingMode, tracked_outputs
+from ..controllers import LQR, PID, CallableController, ComputedTorque, SlidingMode, tracked_outputs
 from ..currents import CURRENTS
 from ..disturbances import DISTURBANCES
+from ..errors import ConfigError
 from ..partition import partition
 from ..scenario import INTEGRATORS, Scenario
 from ..simulator import DIVERGENCE_LIMITS, ClosedLoop, record_indices
@@ -38,7 +41,8 @@ from ..trajectories import (
 )
 from . import kernel as K
 
-__all__ = ["Packed", "pack", "supports", "CONTROLLER_KINDS", "TRAJECTORY_KINDS"]
+__all__ = ["Packed", "pack", "pack_plant", "supports", "plant_supports", "CONTROLLER_KINDS",
+           "CONTROLLER_MATRICES", "TRAJECTORY_KINDS"]
 
 
 def _circle(tr: CircleTrajectory, dive_rate: float) -> tuple[list[float], list[np.ndarray]]:
@@ -86,6 +90,13 @@ CONTROLLER_KINDS: dict[type, tuple[int, tuple[str, ...]]] = {
     ComputedTorque: (K.CTRL_COMPUTED_TORQUE, ("kp", "kd")),
     SlidingMode: (K.CTRL_SLIDING_MODE, ("lam", "k", "phi", "eta")),
     PID: (K.CTRL_PID, ("kp", "ki", "kd", "kp_psi", "ki_psi", "kd_psi", "t_track")),
+    LQR: (K.CTRL_LQR, ()),
+}
+
+#: Registry: controller class -> the matrix its kernel law reads, taken from the built law
+#: (the law's own numbers, not a second design), and the ``ib`` slot of its offset.
+CONTROLLER_MATRICES: dict[type, tuple[Callable, int]] = {
+    LQR: (lambda law: law.design.K, K.I_OFF_GAIN_MATRIX),
 }
 
 _BUILT_IN = {
@@ -94,15 +105,28 @@ _BUILT_IN = {
 }
 
 
+def plant_supports(scenario: Scenario) -> str | None:
+    """``None`` when :func:`pack_plant` can pack the plant of ``scenario``, else the reason it cannot.
+
+    The plant's kernel code knows the built-in disturbances and currents only
+    (a user-defined subclass may realise itself differently).
+    """
+    for name, classes in _BUILT_IN.items():
+        part = getattr(scenario, name)
+        if type(part) not in classes:
+            return f"the {name} {type(part).__name__} has no compiled implementation"
+    return None
+
+
 def supports(scenario: Scenario) -> str | None:
     """``None`` when the compiled kernel can run ``scenario``, else the reason it cannot.
 
     The kernel runs the fixed-step RK4 integrator (continuous or sampled
     control) with the controllers of :data:`CONTROLLER_KINDS` (computed
-    torque, sliding mode, PID), the built-in trajectories, disturbances and
-    currents.  A Python callable, a class the kernel has no code for (a
-    user-defined subclass, or a newer built-in such as LQR), or an adaptive
-    integrator needs the reference path.
+    torque, sliding mode, PID, LQR), the built-in trajectories, disturbances
+    and currents.  A Python callable, a class the kernel has no code for (a
+    user-defined subclass, or a newer built-in), or an adaptive integrator
+    needs the reference path.
     """
     s = scenario
     if isinstance(s.controller, CallableController):
@@ -113,11 +137,7 @@ def supports(scenario: Scenario) -> str | None:
         return f"the controller {type(s.controller).__name__} has no compiled implementation"
     if type(s.trajectory) not in TRAJECTORY_KINDS:
         return f"the trajectory {type(s.trajectory).__name__} has no compiled implementation"
-    for name, classes in _BUILT_IN.items():
-        part = getattr(s, name)
-        if type(part) not in classes:
-            return f"the {name} {type(part).__name__} has no compiled implementation"
-    return None
+    return plant_supports(s)
 
 
 @dataclass(frozen=True)
@@ -143,13 +163,74 @@ class Packed:
     n_rec: int
 
 
-def _segments(fb: list[float], segments: list[np.ndarray]) -> list[int]:
-    """Append arrays to ``fb`` and return their offsets."""
+def _segments(tail: list[float], segments: list[np.ndarray]) -> list[int]:
+    """Append arrays to ``tail`` (the part of ``fb`` after its fixed :data:`F_SIZE` entries)
+    and return their offsets in ``fb``."""
     offsets = []
     for seg in segments:
-        offsets.append(len(fb))
-        fb.extend(np.asarray(seg, dtype=float).ravel().tolist())
+        offsets.append(K.F_SIZE + len(tail))
+        tail.extend(np.asarray(seg, dtype=float).ravel().tolist())
     return offsets
+
+
+def _pack_plant(loop: ClosedLoop) -> tuple[np.ndarray, np.ndarray, list[float]]:
+    """The plant's part of the layout: fixed ``fb`` and ``ib`` with the plant's entries, and the tail.
+
+    Sets the vehicle, the inverse mass matrix and the actuated indices, and
+    appends the realised disturbance and current to the tail.
+    """
+    s = loop.scenario
+    ib = np.zeros(K.I_SIZE, dtype=np.int64)
+    fb = np.zeros(K.F_SIZE)
+    tail: list[float] = []
+    n_act = len(loop.idx1)
+    ib[K.I_NACT] = n_act
+    ib[K.I_IDX1:K.I_IDX1 + n_act] = loop.idx1
+    fb[K.F_PLANT:K.F_PLANT + 16] = [getattr(s.vehicle, k) for k in K.VEHICLE_KEYS]
+    fb[K.F_MINV:K.F_MINV + 16] = loop.plant.M_inv.ravel()
+    dist = loop.disturbance
+    if dist is not None:
+        ib[K.I_DIST] = 1
+        ib[K.I_DIST_K] = dist.amplitude.shape[0]
+        fb[K.F_DIST_OFF:K.F_DIST_OFF + 4] = dist.offset
+        ib[K.I_OFF_DIST] = _segments(tail, [dist.amplitude, dist.frequency, dist.phase])[0]
+    cur = loop.current
+    if cur is not None and cur.speed.shape[0] == 1:
+        ib[K.I_CUR] = K.CUR_CONSTANT
+        Vc, Vc_dot = cur.velocity(0.0)
+        fb[K.F_CUR + 1:K.F_CUR + 5] = [*Vc.tolist(), *Vc_dot.tolist()]
+    elif cur is not None:
+        ib[K.I_CUR] = K.CUR_GRID
+        ib[K.I_CUR_N] = cur.speed.shape[0]
+        fb[K.F_CUR] = cur.step
+        ib[K.I_OFF_CUR] = _segments(tail, [cur.speed, cur.direction])[0]
+    return fb, ib, tail
+
+
+def pack_plant(loop: ClosedLoop) -> tuple[np.ndarray, np.ndarray]:
+    """The plant of an assembled closed loop as the input of :func:`auvsim.fast.kernel.advance_held`.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        Its plant, actuated split, realised disturbance and current are packed;
+        its controller and reference are not.
+
+    Returns
+    -------
+    fb, ib : ndarray
+        Float64 and int64 arrays in the layout of :mod:`auvsim.fast.kernel`.
+
+    Raises
+    ------
+    ConfigError
+        When :func:`plant_supports` rejects the loop's scenario (field ``path``).
+    """
+    reason = plant_supports(loop.scenario)
+    if reason is not None:
+        raise ConfigError(f"the compiled path cannot step this plant: {reason}", field="path")
+    fb, ib, tail = _pack_plant(loop)
+    return np.concatenate([fb, tail]), ib
 
 
 def pack(scenario: Scenario) -> Packed:
@@ -175,16 +256,14 @@ def pack(scenario: Scenario) -> Packed:
     nx = 8 + nz
     sampled = s.control == "sampled"
 
-    ib = np.zeros(K.I_SIZE, dtype=np.int64)
-    fb = np.zeros(K.F_SIZE)
+    fb, ib, tail = _pack_plant(loop)
     n_steps = s.n_steps
     ib[K.I_N] = n_steps
     ib[K.I_EVERY] = s.record_every
     ib[K.I_SAMPLED] = sampled
     ib[K.I_HOLD] = int(round(s.control_period / s.dt)) if sampled else 1
     ib[K.I_NX] = nx
-    ib[K.I_NACT], ib[K.I_NUN] = n_act, n_un
-    ib[K.I_IDX1:K.I_IDX1 + n_act] = part.idx1
+    ib[K.I_NUN] = n_un
     ib[K.I_IDX2:K.I_IDX2 + n_un] = part.idx2
     ib[K.I_TRAJ], ib[K.I_CTRL] = traj_kind, ctrl_kind
     ib[K.I_HORIZ], ib[K.I_DEPTH], ib[K.I_HEADING] = out.horizontal, out.depth, out.heading
@@ -197,8 +276,6 @@ def pack(scenario: Scenario) -> Packed:
     fb[K.F_PERIOD] = s.control_period if sampled else s.dt
     fb[K.F_STILL] = SPEED_EPS * SPEED_EPS
     fb[K.F_LIMIT:K.F_LIMIT + 8] = [DIVERGENCE_LIMITS[n] for n in STATE_NAMES]
-    fb[K.F_PLANT:K.F_PLANT + 16] = [getattr(s.vehicle, k) for k in K.VEHICLE_KEYS]
-    fb[K.F_MINV:K.F_MINV + 16] = loop.plant.M_inv.ravel()
     fb[K.F_MODEL:K.F_MODEL + 16] = [getattr(model, k) for k in K.VEHICLE_KEYS]
     fb[K.F_MBAR:K.F_MBAR + n_act * n_act] = part.M_bar.ravel()
     fb[K.F_K:K.F_K + n_act * n_un] = part.K.ravel()
@@ -207,30 +284,16 @@ def pack(scenario: Scenario) -> Packed:
     fixed, traj_segments = traj_packer(s.trajectory)
     fb[K.F_TRAJ:K.F_TRAJ + len(fixed)] = fixed
 
-    fbl = fb.tolist()
-    dist = loop.disturbance
-    if dist is not None:
-        ib[K.I_DIST] = 1
-        ib[K.I_DIST_K] = dist.amplitude.shape[0]
-        fbl[K.F_DIST_OFF:K.F_DIST_OFF + 4] = dist.offset.tolist()
-        ib[K.I_OFF_DIST] = _segments(fbl, [dist.amplitude, dist.frequency, dist.phase])[0]
-    cur = loop.current
-    if cur is not None and cur.speed.shape[0] == 1:
-        ib[K.I_CUR] = K.CUR_CONSTANT
-        Vc, Vc_dot = cur.velocity(0.0)
-        fbl[K.F_CUR + 1:K.F_CUR + 5] = [*Vc.tolist(), *Vc_dot.tolist()]
-    elif cur is not None:
-        ib[K.I_CUR] = K.CUR_GRID
-        ib[K.I_CUR_N] = cur.speed.shape[0]
-        fbl[K.F_CUR] = cur.step
-        ib[K.I_OFF_CUR] = _segments(fbl, [cur.speed, cur.direction])[0]
+    if type(cfg) in CONTROLLER_MATRICES:
+        matrix, slot = CONTROLLER_MATRICES[type(cfg)]
+        ib[slot] = _segments(tail, [matrix(loop.law)])[0]
     if traj_kind == K.TRAJ_WAYPOINTS:
         breaks, _, _, _, head_t, _ = traj_segments
-        offsets = _segments(fbl, traj_segments)
+        offsets = _segments(tail, traj_segments)
         ib[K.I_WP_K], ib[K.I_OFF_WP] = breaks.size - 1, offsets[0]
         ib[K.I_HEAD_N], ib[K.I_OFF_HEAD] = head_t.size, offsets[4]
 
     x0 = np.zeros(K.NX_MAX)
     x0[:nx] = np.concatenate([np.asarray(s.x0, dtype=float), loop.law.initial_state()])
     n_rec = record_indices(n_steps, s.record_every).size
-    return Packed(np.array(fbl), ib, x0, nx, n_rec)
+    return Packed(np.concatenate([fb, tail]), ib, x0, nx, n_rec)
