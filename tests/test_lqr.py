@@ -187,7 +187,7 @@ def test_feedforward_on_the_reference_is_the_trim_force(consistent):
 def test_presets_track_to_round_off(preset, duration):
     s = load_scenario(preset)
     assert s.controller == LQR()
-    r = simulate(s.replace(duration=duration, path="reference"))  # lqr has no compiled kernel
+    r = simulate(s.replace(duration=duration, path="reference"))  # the law itself, without the kernel
     assert r.success
     e = np.linalg.norm(r.eta[:, :2] - r.reference[:, :2], axis=1)
     assert e[0] > 0.9 and e[-1] < 1e-6

@@ -38,7 +38,7 @@ from .result import SimulationResult
 from .scenario import INTEGRATORS, Scenario, load_scenario
 from .state import STATE_NAMES, STATE_UNITS
 
-__all__ = ["simulate", "ClosedLoop", "DIVERGENCE_LIMITS", "random_streams", "record_indices"]
+__all__ = ["simulate", "ClosedLoop", "ReferenceTable", "DIVERGENCE_LIMITS", "random_streams", "record_indices"]
 
 #: A run diverges when a state leaves these bounds: |x|, |y|, |z| [m], |psi| [rad],
 #: |u|, |v|, |w| [m/s], |r| [rad/s].
@@ -150,7 +150,7 @@ class ClosedLoop:
         return np.concatenate([self.plant_rhs(t, X[:8], tau_a), z_dot])
 
 
-class _ReferenceTable:
+class ReferenceTable:
     """The reference at every RK4 stage time ``k dt / 2``, evaluated in vectorised blocks."""
 
     BLOCK = 4096
@@ -205,7 +205,7 @@ def _run_rk4(loop: ClosedLoop, progress: Callable[[float], None] | None) -> tupl
     next_rec = 0
     tau_a = np.zeros(len(s.actuated))
     z_dot = np.zeros(nz)
-    table = _ReferenceTable(s.trajectory, dt)
+    table = ReferenceTable(s.trajectory, dt)
 
     if sampled:
         def f(t, Y, tau_a):

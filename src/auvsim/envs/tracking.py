@@ -66,7 +66,7 @@ from ..controllers import ComputedTorque
 from ..currents import ConstantCurrent, NoCurrent
 from ..errors import ConfigError, ConfigTypeError
 from ..scenario import Scenario, load_scenario
-from ..simulator import ClosedLoop, _ReferenceTable, divergence_message
+from ..simulator import ClosedLoop, ReferenceTable, divergence_message
 from ..state import DOF_INDEX
 
 __all__ = ["TrackingEnv", "RewardWeights", "OBSERVATION_NAMES", "DEFAULT_TAU_MAX", "DEFAULT_SCENARIO"]
@@ -267,7 +267,7 @@ class TrackingEnv(gym.Env):
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._loop: ClosedLoop | None = None
         # the reference at every step time k * control_period, evaluated in vectorised blocks
-        self._reference = _ReferenceTable(s.trajectory, 2.0 * self.control_period)
+        self._reference = ReferenceTable(s.trajectory, 2.0 * self.control_period)
         self._stepper = None
         self._x = np.zeros(8)
         self._steps = 0
