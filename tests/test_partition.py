@@ -122,3 +122,11 @@ def test_partition_does_not_modify_inputs():
     partition(v, ("u", "v")).accelerations(nu, tau)
     np.testing.assert_array_equal(nu, before[0])
     np.testing.assert_array_equal(tau, before[1])
+
+
+def test_partition_accepts_the_same_spellings_as_the_rest_of_the_api():
+    from auvsim import load_vehicle, partition
+
+    v = load_vehicle("vu2023")
+    assert partition(v, "u,v").actuated == partition(v, ("v", "u")).actuated == ("u", "v")
+    assert partition(v, "w").actuated == ("w",)

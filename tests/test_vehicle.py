@@ -186,6 +186,8 @@ def _edit(old, new):
         (_edit("m = 18.5", "m = 0"), r"m must be > 0", "m"),
         (_edit('convention = "fossen"', 'convention = "fosen"'),
          r"unknown convention 'fosen' \(did you mean 'fossen'\?\)", "convention"),
+        (_edit('convention = "fossen"', 'convention = ["fossen"]'),
+         r"convention must be a string, got \['fossen'\]", "convention"),
         (_edit('name = "vu2023"', 'name = "vu2023"\nmass = 3.0'), r"unknown key 'mass'", "mass"),
     ],
 )
@@ -218,6 +220,11 @@ def test_missing_file(tmp_path):
 def test_vehicle_argument_of_wrong_type():
     with pytest.raises(ConfigTypeError, match="vehicle"):
         load_vehicle(18.5)
+
+
+def test_numpy_string_is_not_a_number(vu2023):
+    with pytest.raises(ConfigTypeError, match=r"m must be a number, got np.str_\('heavy'\)"):
+        vu2023.replace(m=np.str_("heavy"))
 
 
 def test_unknown_output_convention(vu2023):

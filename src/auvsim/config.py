@@ -8,6 +8,7 @@ be real and finite.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from collections.abc import Iterable, Mapping
@@ -15,7 +16,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, ConfigTypeError, suggest
+from .errors import ConfigError, ConfigTypeError, suggest, unknown_name
 
 __all__ = [
     "read_toml",
@@ -91,7 +92,7 @@ def as_float(value: Any, field: str, *, positive: bool = False, nonneg: bool = F
                 value = float(value)
             else:
                 raise TypeError
-        except TypeError:
+        except (TypeError, ValueError):  # ValueError: a NumPy string that is not a number
             raise ConfigTypeError(
                 f"{field} must be a number, got {value!r} ({type(value).__name__})", field=field
             ) from None
@@ -139,9 +140,9 @@ def check_keys(
     allowed = list(allowed)
     if not isinstance(table, Mapping):
         raise ConfigTypeError(f"{where} must be a table, got {table!r}", field=where)
+    prefix = f"{where}." if where else ""
     for key in table:
         if key not in allowed:
-            prefix = f"{where}." if where else ""
             if elsewhere and key in elsewhere:
                 raise ConfigError(
                     f"unknown key '{prefix}{key}': it belongs in [{elsewhere[key]}]",
@@ -153,7 +154,6 @@ def check_keys(
             )
     for key in required:
         if key not in table:
-            prefix = f"{where}." if where else ""
             raise ConfigError(f"missing key '{prefix}{key}'", field=f"{prefix}{key}")
 
 
@@ -170,10 +170,6 @@ def build_from_table(table: Mapping[str, Any], registry: Mapping[str, type], wha
     what : str
         Table name used in messages (``"current"``).
     """
-    import dataclasses
-
-    from .errors import unknown_name
-
     if not isinstance(table, Mapping):
         raise ConfigTypeError(f"{what} must be a table with a 'kind' key, got {table!r}", field=what)
     data = dict(table)

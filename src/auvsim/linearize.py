@@ -319,6 +319,7 @@ def linearize(vehicle: Vehicle | str, actuated: Iterable[str], x0, tau0=None) ->
     """
     v = load_vehicle(vehicle)
     names = normalize_actuated(actuated)
+    idx = [DOF_INDEX[d] for d in names]
     x0 = _finite_array(x0, "x0", (N_STATES,))
     if tau0 is None:
         tau_full = trim(v, x0[NU])
@@ -328,7 +329,7 @@ def linearize(vehicle: Vehicle | str, actuated: Iterable[str], x0, tau0=None) ->
         if tau0.shape == (4,):
             tau_full[:] = tau0
         else:
-            tau_full[[DOF_INDEX[d] for d in names]] = tau0
+            tau_full[idx] = tau0
     A, B_full = jacobians(v, x0, tau_full)
-    B = B_full[:, [DOF_INDEX[d] for d in names]]
+    B = B_full[:, idx]
     return Linearization(A=A, B=B, x0=x0, tau0=tau_full, actuated=names)

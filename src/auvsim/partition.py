@@ -142,7 +142,10 @@ class Partition:
 
     def C_bar(self, nu) -> tuple[np.ndarray, np.ndarray]:
         """``(C1_bar, C2_bar)`` of Eq. (18) at velocity ``nu`` (the full 4-vector)."""
-        CD11, CD12, CD21, CD22 = self._blocks(nu)
+        return self._reduce(*self._blocks(nu))
+
+    def _reduce(self, CD11, CD12, CD21, CD22) -> tuple[np.ndarray, np.ndarray]:
+        """``(C1_bar, C2_bar)`` of Eq. (18) from the blocks of ``C + D``."""
         return CD11 - self.K @ CD21, CD12 - self.K @ CD22
 
     def split(self, nu) -> tuple[np.ndarray, np.ndarray]:
@@ -168,8 +171,9 @@ class Partition:
                 field="tau_a",
             )
         nu1, nu2 = self.split(nu)
-        C1_bar, C2_bar = self.C_bar(nu)
-        _, _, CD21, CD22 = self._blocks(nu)
+        blocks = self._blocks(nu)
+        C1_bar, C2_bar = self._reduce(*blocks)
+        _, _, CD21, CD22 = blocks
         nu1_dot = self.M_bar_inv @ (tau_a - C1_bar @ nu1 - C2_bar @ nu2)
         nu2_dot = -self.M22_inv @ (self.M21 @ nu1_dot + CD21 @ nu1 + CD22 @ nu2)
         return nu1_dot, nu2_dot
@@ -207,4 +211,4 @@ def partition(v: Vehicle, actuated: Iterable[str] = ("u", "v")) -> Partition:
     SingularMatrixError
         When M22 or M_bar is singular for this split.
     """
-    return Partition(v, tuple(actuated) if not isinstance(actuated, str) else (actuated,))
+    return Partition(v, actuated if isinstance(actuated, str) else tuple(actuated))

@@ -50,6 +50,19 @@ def _to_paper(values: Mapping[str, float]) -> dict[str, float]:
 CONVENTIONS = {"paper": dict, "fossen": _to_paper}
 
 
+def _converter(convention: Any):
+    """The converter of :data:`CONVENTIONS` for ``convention``, or a ConfigError naming the field."""
+    if not isinstance(convention, str):
+        raise ConfigTypeError(f"convention must be a string, got {convention!r}", field="convention")
+    if convention not in CONVENTIONS:
+        raise ConfigError(
+            f"unknown convention '{convention}'{suggest(convention, CONVENTIONS)}; "
+            f"choose one of: {', '.join(CONVENTIONS)}",
+            field="convention",
+        )
+    return CONVENTIONS[convention]
+
+
 @dataclass(frozen=True)
 class Vehicle:
     """Parameters of a 4-DOF AUV (surge, sway, heave, yaw), paper sign convention.
@@ -143,13 +156,7 @@ class Vehicle:
 
     def to_dict(self, convention: str = "paper") -> dict[str, Any]:
         """The TOML layout of this vehicle, in the chosen sign convention."""
-        if convention not in CONVENTIONS:
-            raise ConfigError(
-                f"unknown convention '{convention}'{suggest(convention, CONVENTIONS)}; "
-                f"choose one of: {', '.join(CONVENTIONS)}",
-                field="convention",
-            )
-        values = CONVENTIONS[convention](self.parameters())
+        values = _converter(convention)(self.parameters())
         out: dict[str, Any] = {"name": self.name, "description": self.description, "convention": convention}
         for section, keys in SECTIONS.items():
             out[section] = {k: values[k] for k in keys if k in values}
@@ -168,12 +175,7 @@ def vehicle_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Vehicl
     try:
         check_keys(data, TOP_LEVEL_KEYS, "", required=SECTIONS)
         convention = data.get("convention", "paper")
-        if convention not in CONVENTIONS:
-            raise ConfigError(
-                f"unknown convention '{convention}'{suggest(str(convention), CONVENTIONS)}; "
-                f"choose one of: {', '.join(CONVENTIONS)}",
-                field="convention",
-            )
+        to_paper = _converter(convention)
         home = {k: s for s, keys in SECTIONS.items() for k in keys}
         values: dict[str, Any] = {}
         for section, keys in SECTIONS.items():
@@ -183,7 +185,7 @@ def vehicle_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Vehicl
             check_keys(table, keys, section, required=required, elsewhere=elsewhere)
             for key, value in table.items():
                 values[key] = as_float(value, f"{section}.{key}")
-        values = CONVENTIONS[convention](values)
+        values = to_paper(values)
         return Vehicle(
             **values,
             name=str(data.get("name", Path(source).stem)),
