@@ -20,7 +20,6 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .config import as_float, build_from_table
-from .errors import ConfigError
 
 __all__ = [
     "Current",

@@ -55,6 +55,13 @@ class DisturbanceRealization:
         return self.offset + waves
 
 
+def _per_dof(value: Any) -> Any:
+    """A single number repeated for the four DOF; anything else unchanged (checked by ``as_vector``)."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (value,) * 4
+    return value
+
+
 def _realization(offset, amplitude=None, frequency=None, phase=None) -> DisturbanceRealization:
     empty = np.zeros((0, 4))
     arrays = [np.asarray(offset, dtype=float)] + [
@@ -134,10 +141,7 @@ class SinusoidDisturbance(Disturbance):
 
     def __post_init__(self) -> None:
         for name in ("amplitude", "frequency", "phase"):
-            value = getattr(self, name)
-            if isinstance(value, (int, float)) and not isinstance(value, bool):
-                value = (value,) * 4
-            object.__setattr__(self, name, as_vector(value, f"disturbance.{name}", 4))
+            object.__setattr__(self, name, as_vector(_per_dof(getattr(self, name)), f"disturbance.{name}", 4))
 
     def realize(self, rng: np.random.Generator) -> DisturbanceRealization:
         return _realization(np.zeros(4), [self.amplitude], [self.frequency], [self.phase])
@@ -159,10 +163,7 @@ class RandomDisturbance(Disturbance):
     components: int = 16
 
     def __post_init__(self) -> None:
-        std = self.std
-        if isinstance(std, (int, float)) and not isinstance(std, bool):
-            std = (std,) * 4
-        std = as_vector(std, "disturbance.std", 4)
+        std = as_vector(_per_dof(self.std), "disturbance.std", 4)
         if min(std) < 0:
             raise ConfigError("disturbance.std must be >= 0", field="disturbance.std")
         object.__setattr__(self, "std", std)

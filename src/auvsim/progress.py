@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable
 from typing import IO
 
-from .errors import ConfigError
+from .config import as_float
 
 __all__ = ["ProgressBar", "format_duration"]
 
@@ -87,9 +87,7 @@ class ProgressBar:
         use_tqdm: bool | None = None,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
-        if not (isinstance(total, (int, float)) and math.isfinite(total) and total > 0):
-            raise ConfigError(f"total must be a finite number > 0, got {total!r}", field="total")
-        self.total = float(total)
+        self.total = as_float(total, "total", positive=True)
         self.unit = unit
         self.desc = desc
         self.stream = sys.stderr if stream is None else stream

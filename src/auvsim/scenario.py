@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from types import MappingProxyType
@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .config import FrozenMap, as_float, as_vector, check_keys, preset_names, read_toml, resolve_preset
-from .controllers import CONTROLLERS, CallableController, ComputedTorque, ControllerConfig, controller_from_spec
+from .controllers import CallableController, ComputedTorque, controller_from_spec
 from .currents import Current, NoCurrent, current_from_dict
 from .disturbances import Disturbance, NoDisturbance, disturbance_from_dict
 from .errors import ConfigError, ConfigTypeError, suggest
@@ -147,20 +147,10 @@ class Scenario:
         set_("dt", as_float(self.dt, "dt", positive=True))
         if self.dt > self.duration:
             raise ConfigError(f"dt ({self.dt} s) must not exceed duration ({self.duration} s)", field="dt")
-        if self.integrator not in INTEGRATORS:
-            raise ConfigError(
-                f"unknown integrator {self.integrator!r}{suggest(str(self.integrator), INTEGRATORS)}; "
-                f"choose one of: {', '.join(INTEGRATORS)}",
-                field="integrator",
-            )
+        _check_choice(self.integrator, INTEGRATORS, "integrator", "integrator")
         set_("rtol", as_float(self.rtol, "rtol", positive=True))
         set_("atol", as_float(self.atol, "atol", positive=True))
-        if self.control not in CONTROL_MODES:
-            raise ConfigError(
-                f"unknown control mode {self.control!r}{suggest(str(self.control), CONTROL_MODES)}; "
-                f"choose one of: {', '.join(CONTROL_MODES)}",
-                field="control",
-            )
+        _check_choice(self.control, CONTROL_MODES, "control", "control mode")
         if self.control_period is not None:
             set_("control_period", as_float(self.control_period, "control_period", positive=True))
         if self.control == "sampled":
@@ -182,11 +172,7 @@ class Scenario:
         if isinstance(rec, bool) or not isinstance(rec, (int, np.integer)) or rec < 1:
             raise ConfigTypeError(f"record_every must be an integer >= 1, got {rec!r}", field="record_every")
         set_("record_every", int(rec))
-        if self.path not in PATHS:
-            raise ConfigError(
-                f"unknown path {self.path!r}{suggest(str(self.path), PATHS)}; choose one of: {', '.join(PATHS)}",
-                field="path",
-            )
+        _check_choice(self.path, PATHS, "path", "path")
         for key in ("name", "description"):
             if not isinstance(getattr(self, key), str):
                 raise ConfigTypeError(f"{key} must be a string", field=key)
@@ -241,6 +227,15 @@ class Scenario:
         for key, value in settings.items():
             _set_path(data, key, value)
         return scenario_from_dict(data, source="--set")
+
+
+def _check_choice(value: Any, choices, field: str, what: str) -> None:
+    """Raise a ConfigError naming ``field`` unless ``value`` is one of ``choices`` (in their order)."""
+    if value not in choices:
+        raise ConfigError(
+            f"unknown {what} {value!r}{suggest(str(value), choices)}; choose one of: {', '.join(choices)}",
+            field=field,
+        )
 
 
 def _coerce_x0(value: Any) -> tuple[float, ...]:

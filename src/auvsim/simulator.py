@@ -25,12 +25,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
 
-from .controllers import CallableController, ControlContext, Reference
+from .controllers import ControlContext, Reference
+from .errors import ConfigError
 from .metrics import compute_metrics
 from .model import Plant
 from .partition import partition
@@ -68,8 +70,8 @@ def divergence_message(t: float, x: np.ndarray) -> str | None:
     """``None`` while ``x`` is finite and inside the envelope, else what went wrong."""
     bad = ~np.isfinite(x[:8])
     if bad.any():
-        name = STATE_NAMES[int(np.argmax(bad))]
-        return f"diverged at t = {t:.6g} s: {name} is {x[STATE_NAMES.index(name)]} (non-finite)"
+        i = int(np.argmax(bad))
+        return f"diverged at t = {t:.6g} s: {STATE_NAMES[i]} is {x[i]} (non-finite)"
     over = np.abs(x[:8]) > _LIMITS
     if over.any():
         i = int(np.argmax(over))
@@ -128,15 +130,14 @@ class ClosedLoop:
             tau_a = np.minimum(np.maximum(tau_a, self.tau_lo), self.tau_hi)
         return tau_a, z_dot
 
-    @property
+    @cached_property
     def saturates(self) -> bool:
-        """True when some actuated DOF has a finite limit."""
+        """True when some actuated DOF has a finite limit (computed once per run)."""
         return bool(np.isfinite(self.tau_hi).any())
 
     def plant_rhs(self, t: float, x: np.ndarray, tau_a: np.ndarray) -> np.ndarray:
         """Plant state derivative with the actuated force ``tau_a`` held."""
-        tau = np.zeros(4)
-        tau[self.idx1] = tau_a
+        tau = _expand(self, tau_a)
         if self.disturbance is not None:
             tau += self.disturbance.force(t)
         if self.current is not None:
@@ -187,6 +188,7 @@ class _History:
 
 
 def _expand(loop: ClosedLoop, tau_a: np.ndarray) -> np.ndarray:
+    """The actuated force ``tau_a`` placed in a full ``[X, Y, Z, N]`` vector [N, N m], zero elsewhere."""
     tau = np.zeros(4)
     tau[loop.idx1] = tau_a
     return tau
@@ -355,8 +357,6 @@ def simulate(scenario: Scenario | str | Path, *, progress: Callable[[float], Non
     compiled = _compiled_runner()
     if compiled is None:
         if s.path == "compiled":
-            from .errors import ConfigError
-
             raise ConfigError("path = 'compiled' but the compiled kernel is not available (is numba installed?)",
                               field="path")
         return _run_reference(s, progress, "the compiled path is not available")
@@ -365,7 +365,5 @@ def simulate(scenario: Scenario | str | Path, *, progress: Callable[[float], Non
     if reason is None:
         return run_compiled(s, progress=progress)
     if s.path == "compiled":
-        from .errors import ConfigError
-
         raise ConfigError(f"path = 'compiled' cannot run this scenario: {reason}", field="path")
     return _run_reference(s, progress, f"fell back from the compiled path: {reason}")

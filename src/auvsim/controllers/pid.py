@@ -22,6 +22,9 @@ class _PIDLaw(ControlLaw):
         self.out = tracked_outputs(ctx.actuated, cfg.name)
         self.n = len(ctx.actuated)
         self.tau_max = np.asarray(ctx.tau_max, dtype=float)
+        # (kp, ki, kd) per tracked output row: x, y, z share the position gains, psi has its own
+        position, heading = (cfg.kp, cfg.ki, cfg.kd), (cfg.kp_psi, cfg.ki_psi, cfg.kd_psi)
+        self.gains = {0: position, 1: position, 2: position, 3: heading}
         # integral states: x, y (earth frame), then z, then psi, as tracked
         self.n_states = 2 * self.out.horizontal + self.out.depth + self.out.heading
 
@@ -30,8 +33,7 @@ class _PIDLaw(ControlLaw):
         eta, nu, zs = eta.tolist(), nu.tolist(), z.tolist()
         rows = output_errors(self.out, eta, nu, ref)
         # one integral state per tracked output, in the order of `rows` (x, y, z, psi)
-        gains = {0: (cfg.kp, cfg.ki, cfg.kd), 1: (cfg.kp, cfg.ki, cfg.kd), 2: (cfg.kp, cfg.ki, cfg.kd),
-                 3: (cfg.kp_psi, cfg.ki_psi, cfg.kd_psi)}
+        gains = self.gains
         F = [-(gains[row][0] * e + gains[row][1] * zs[i] + gains[row][2] * de)
              for i, (row, e, de, _) in enumerate(rows)]
         body = list(F)
