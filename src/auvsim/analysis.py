@@ -578,9 +578,10 @@ def _structure(s: Scenario, loop: ClosedLoop, X_test: list[np.ndarray], t_test: 
     if T is None:
         return _Structure(None, None, 0, z_neutral, None, "the reference is not periodic")
     times = np.array(t_test)
-    d = tr.evaluate(times + T)[0] - tr.evaluate(times)[0]
+    eta_d = tr.evaluate(times)[0]
+    d = tr.evaluate(times + T)[0] - eta_d
     k_ref = int(round(d[0, _IPSI] / _TWO_PI))
-    scale = 1.0 + np.abs(tr.evaluate(times)[0]).max()
+    scale = 1.0 + np.abs(eta_d).max()
     steady = (np.abs(d[:, :2]).max() <= 1e-9 * scale and np.abs(d[:, _IPSI] - _TWO_PI * k_ref).max() <= 1e-9
               and np.ptp(d[:, _IZ]) <= 1e-9 * scale)
     if not steady:

@@ -61,7 +61,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..config import as_float, as_vector
+from ..config import as_float, as_vector, check_keys
 from ..controllers import ComputedTorque
 from ..currents import ConstantCurrent, NoCurrent
 from ..errors import ConfigError, ConfigTypeError
@@ -115,11 +115,7 @@ def _weights(value) -> RewardWeights:
     if isinstance(value, RewardWeights):
         return value
     if isinstance(value, Mapping):
-        names = [f.name for f in fields(RewardWeights)]
-        for key in value:
-            if key not in names:
-                raise ConfigError(f"unknown key 'reward_weights.{key}'; choose from {', '.join(names)}",
-                                  field=f"reward_weights.{key}")
+        check_keys(value, [f.name for f in fields(RewardWeights)], "reward_weights")
         return RewardWeights(**value)
     raise ConfigTypeError(f"reward_weights must be a RewardWeights or a table, got {value!r}",
                           field="reward_weights")
