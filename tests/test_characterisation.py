@@ -26,6 +26,9 @@ DATA = json.loads((Path(__file__).parent / "data" / "characterisation.json").rea
 RTOL = ATOL = 1e-9
 #: Metrics added after the data were captured (issue 9): not characterised, but no other is missing.
 NEW_METRICS = {"saturation_fraction"}
+#: Controllers added after the capture, so without a result of main: the heading autopilot needs yaw
+#: actuated and no preset actuates it; tests/test_autopilot.py checks it.
+NEW_CONTROLLERS = {"heading-autopilot"}
 
 
 def _selected(cases):
@@ -56,8 +59,8 @@ def _close(actual, expected):
 def test_the_data_cover_every_preset_and_controller():
     """A preset or a controller added since the capture must be captured too, not left unchecked."""
     assert {c["preset"] for c in DATA["cases"]} == set(auvsim.scenario_presets())
-    assert {c["controller"] for c in DATA["cases"]} == set(CONTROLLERS)
-    assert len(DATA["cases"]) == len(auvsim.scenario_presets()) * len(CONTROLLERS) * 2 * 2
+    assert {c["controller"] for c in DATA["cases"]} == set(CONTROLLERS) - NEW_CONTROLLERS
+    assert len(DATA["cases"]) == len(auvsim.scenario_presets()) * len(set(CONTROLLERS) - NEW_CONTROLLERS) * 2 * 2
 
 
 @pytest.mark.parametrize("case", _selected(DATA["cases"]), ids=_id)

@@ -31,7 +31,13 @@ from auvsim.environment.disturbances import DISTURBANCES
 from auvsim.core.errors import ConfigError, EngineFallbackWarning, KernelBuildError
 from auvsim.simulation.compiled import COMPLETED_MESSAGE, simulate_compiled, supports
 from auvsim.simulation.simulator import simulate_batch
+from auvsim.control.autopilot import heading_autopilot_law
+from auvsim.control.pid import pid_law
+from auvsim.control.tracking import tracking_errors
+from auvsim.core.kernels import source_stamp
+from auvsim.simulation.compiled import control as compiled_control
 from auvsim.simulation.compiled import integrate
+from auvsim.simulation.compiled.control import LAW_KERNELS
 from auvsim.simulation.compiled.pack import CONTROLLER_KINDS
 from auvsim.vehicles.model import coriolis_damping_terms, current_terms
 from auvsim.guidance.trajectories import TRAJECTORIES, CircleTrajectory
@@ -54,7 +60,13 @@ def base(**changes):
 
 
 # -- agreement -----------------------------------------------------------------------------
-COMPILED_CONTROLLERS = [cls.name for cls in CONTROLLER_KINDS]
+COMPILED_CONTROLLERS = [cls.name for cls in (*CONTROLLER_KINDS, *LAW_KERNELS)]
+
+
+def _steering(s):
+    """A scenario for a law that steers with yaw: the torpedo's split (u, r, and w when the preset dives),
+    on the consistent vehicle (vu2023 as printed, with its indefinite M, runs away under any of them)."""
+    return s.replace(actuated=("u", "w", "r") if "w" in s.actuated else ("u", "r"), vehicle="vu2023-consistent")
 
 
 @pytest.mark.parametrize("control", ["continuous", "sampled"])
@@ -63,6 +75,8 @@ COMPILED_CONTROLLERS = [cls.name for cls in CONTROLLER_KINDS]
 def test_every_preset_and_controller_agree(preset, controller, control):
     s = load_scenario(preset).replace(duration=10.0, controller=controller, control=control,
                                       control_period=0.05 if control == "sampled" else None)
+    if controller == "heading-autopilot":
+        s = _steering(s)
     fast, ref = assert_agree(s)
     assert fast.success and fast.message == COMPLETED_MESSAGE
     assert ref.message == "completed on the reference (NumPy) path"
@@ -256,7 +270,8 @@ def test_what_the_kernel_cannot_run_is_named():
 def test_every_registered_part_is_compiled_or_named():
     assert set(COMPILED_CONTROLLERS) >= {"computed-torque", "sliding-mode", "pid"}
     for name, cls in CONTROLLERS.items():
-        reason = supports(base(controller=name))
+        s = base(controller=name)
+        reason = supports(_steering(s) if name == "heading-autopilot" else s)
         assert reason is None if name in COMPILED_CONTROLLERS else (
             reason == f"the controller {cls.__name__} has no compiled implementation")
     for cls in TRAJECTORIES.values():
@@ -274,10 +289,12 @@ def test_kernel_cache_tracks_the_shared_model_source():
     assert set(integrate.SHARED_FUNCTIONS) == {coriolis_damping_terms, current_terms}
     assert {m.__name__ for m in integrate.KERNEL_MODULES} == {
         f"auvsim.simulation.compiled.{name}" for name in ("layout", "paths", "control", "plant")}
-    sources = (*integrate.SHARED_FUNCTIONS, *integrate.KERNEL_MODULES)
-    assert integrate._compiled_stamp() == integrate.DEPENDENCY_STAMP == integrate._source_stamp(*sources)
-    assert integrate._source_stamp(coriolis_damping_terms) != integrate.DEPENDENCY_STAMP
-    assert integrate._source_stamp(*integrate.SHARED_FUNCTIONS) != integrate.DEPENDENCY_STAMP
+    laws = compiled_control.LAW_KERNEL_FUNCTIONS
+    assert {pid_law, heading_autopilot_law, tracking_errors} <= set(laws)
+    sources = (*integrate.SHARED_FUNCTIONS, *integrate.KERNEL_MODULES, *laws, compiled_control.LAW_DISPATCH_SOURCE)
+    assert integrate._compiled_stamp() == integrate.DEPENDENCY_STAMP == source_stamp(sources)
+    for fewer in (sources[:1], sources[:-1], sources[1:], [s for s in sources if s is not pid_law]):
+        assert source_stamp(fewer) != integrate.DEPENDENCY_STAMP
 
 
 def test_every_cached_kernel_is_recompiled_on_a_stale_stamp():

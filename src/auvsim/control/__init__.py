@@ -17,10 +17,13 @@ from auvsim.control.base import (
     ControlContext,
     ControlLaw,
     ControllerConfig,
+    KernelLaw,
+    LawInputs,
     Reference,
     tracked_outputs,
     wrap_angle,
 )
+from auvsim.control.autopilot import HeadingAutopilot
 from auvsim.control.computed_torque import ComputedTorque
 from auvsim.control.lqr import LQR
 from auvsim.control.pid import PID
@@ -34,6 +37,9 @@ __all__ = [
     "ControlContext",
     "ControlLaw",
     "ControllerConfig",
+    "HeadingAutopilot",
+    "KernelLaw",
+    "LawInputs",
     "PID",
     "Reference",
     "SlidingMode",
@@ -42,7 +48,7 @@ __all__ = [
 ]
 
 #: Registry: controller name -> configuration class (fields = gains).
-CONTROLLERS: dict[str, type] = {cls.name: cls for cls in (ComputedTorque, SlidingMode, PID, LQR)}
+CONTROLLERS: dict[str, type] = {cls.name: cls for cls in (ComputedTorque, SlidingMode, PID, LQR, HeadingAutopilot)}
 
 
 def controller_from_spec(spec: Any) -> ControllerConfig | CallableController:

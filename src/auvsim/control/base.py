@@ -6,6 +6,26 @@ stored in a scenario).  ``config.build(ctx)`` returns a :class:`ControlLaw`
 whose internal state (a PID integral...) is an explicit vector ``z`` that the
 simulator integrates, so the law itself holds no mutable state.
 
+A configuration with a :attr:`~ControllerConfig.kernel` is a law written once,
+as a scalar kernel (:mod:`auvsim.core.kernels`): ``build`` returns a
+:class:`KernelLaw` that runs the kernel in Python for the reference engine, and
+the compiled engine compiles the same function.  Its inputs are two flat
+blocks, ``p`` (floats) and ``q`` (integers), that the configuration lays out
+in :meth:`~ControllerConfig.kernel_inputs`.  Adding such a law to
+:data:`auvsim.control.CONTROLLERS` is all it takes to run it on both engines.
+
+The kernel's signature is ``law(p, q, t, x, ref, tau, z_dot, w)``:
+
+* ``p``, ``q``: the law's parameter blocks;
+* ``t``: time [s];
+* ``x``: the state ``[eta (4), nu (4), z (n_states)]``;
+* ``ref``: the reference row, ``eta_d`` [0:4], ``eta_d'`` [4:8], ``eta_d''``
+  [8:12] and two more entries the law must not read;
+* ``tau``: written, the force on the actuated DOF before saturation
+  (partition order, ``n_actuated`` entries);
+* ``z_dot``: written, the derivative of ``z``;
+* ``w``: scratch, :data:`WORK_SIZE` floats.
+
 A user-written controller is any callable ``controller(t, eta, nu, ref) ->
 tau_a`` returning the force on the actuated DOF.
 """
@@ -32,12 +52,21 @@ __all__ = [
     "tracked_outputs",
     "S2",
     "MAX_GAIN",
+    "MAX_LAW_STATES",
+    "WORK_SIZE",
+    "LawInputs",
+    "KernelLaw",
 ]
 
 #: Largest magnitude of a built-in controller's gain or weight.  A larger one
 #: overflows the force (``kp e`` times the model's mass) or the Riccati
 #: equation; it is refused when the configuration is built, naming the gain.
 MAX_GAIN = 1e15
+
+#: Most internal states a law with a kernel may have (the compiled engine's state has room for 8 + 4).
+MAX_LAW_STATES = 4
+#: Length of the scratch array ``w`` a law's kernel receives.
+WORK_SIZE = 32
 
 #: The 2x2 skew matrix S with R(psi)' = r R(psi) S.
 S2 = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -106,15 +135,73 @@ class ControlLaw:
         raise NotImplementedError  # pragma: no cover
 
 
+class LawInputs(NamedTuple):
+    """What a law's kernel reads: its parameter blocks and the length of its state.
+
+    Attributes
+    ----------
+    p : tuple of float
+        Float parameters (gains, limits, model numbers), in the law's own layout.
+    q : tuple of int
+        Integer parameters (which outputs are tracked, where their forces go).
+    n_states : int
+        Length of the law's internal state ``z`` (at most :data:`MAX_LAW_STATES`).
+    """
+
+    p: tuple[float, ...]
+    q: tuple[int, ...]
+    n_states: int
+
+
+class KernelLaw(ControlLaw):
+    """A law whose arithmetic is its configuration's kernel, run in Python (the reference engine).
+
+    The compiled engine reads :attr:`kernel`, :attr:`p` and :attr:`q` of the
+    same object, so both engines run one definition on the same numbers.
+    """
+
+    def __init__(self, kernel: Callable, inputs: LawInputs, n_actuated: int, name: str) -> None:
+        p, q, n_states = inputs
+        if not 0 <= n_states <= MAX_LAW_STATES:
+            raise ConfigError(f"controller {name} declares {n_states} states; at most {MAX_LAW_STATES} are allowed",
+                              field="controller")
+        self.kernel = kernel
+        self.p = tuple(float(v) for v in p)
+        self.q = tuple(int(v) for v in q)
+        self.n_states = int(n_states)
+        self.n_actuated = int(n_actuated)
+
+    def __call__(self, t, eta, nu, ref, z):
+        x = [*eta.tolist(), *nu.tolist(), *z.tolist()]
+        row = [*ref.eta.tolist(), *ref.eta_dot.tolist(), *ref.eta_ddot.tolist(), 0.0, 0.0]
+        tau = [0.0] * self.n_actuated
+        z_dot = [0.0] * self.n_states
+        self.kernel(self.p, self.q, float(t), x, row, tau, z_dot, [0.0] * WORK_SIZE)
+        return np.array(tau), np.array(z_dot)
+
+
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Base class of built-in controller configurations (frozen gains)."""
+    """Base class of built-in controller configurations (frozen gains).
+
+    A law written as a kernel sets :attr:`kernel` and implements
+    :meth:`kernel_inputs`; :meth:`build` then needs no override.
+    """
 
     name: ClassVar[str] = ""
+    #: The law's scalar kernel ``law(p, q, t, x, ref, tau, z_dot, w)``, or None.  Set it with
+    #: ``kernel = staticmethod(law)`` and no annotation: it is not a field (not a gain).
+    kernel = None
 
-    def build(self, ctx: ControlContext) -> ControlLaw:  # pragma: no cover
-        """Return the control law for this context."""
+    def kernel_inputs(self, ctx: ControlContext) -> LawInputs:  # pragma: no cover
+        """The parameter blocks of :attr:`kernel` for this context."""
         raise NotImplementedError
+
+    def build(self, ctx: ControlContext) -> ControlLaw:
+        """Return the control law for this context."""
+        if self.kernel is None:  # pragma: no cover - every law without a kernel overrides build
+            raise NotImplementedError
+        return KernelLaw(type(self).kernel, self.kernel_inputs(ctx), len(ctx.actuated), self.name)
 
     def params(self) -> dict[str, Any]:
         """Gain name -> value, for writing a scenario back to TOML."""

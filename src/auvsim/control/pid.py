@@ -10,51 +10,68 @@ import math
 import numpy as np
 
 from auvsim.core.config import as_float
-from auvsim.control.base import MAX_GAIN, ControlContext, ControlLaw, ControllerConfig, tracked_outputs
-from auvsim.control.tracking import output_errors
+from auvsim.core.kernels import block_layout, kernel
+from auvsim.control.base import MAX_GAIN, ControlContext, ControllerConfig, LawInputs, tracked_outputs
+from auvsim.control.tracking import OUTPUTS, pack_outputs, tracking_errors
 
-__all__ = ["PID"]
+__all__ = ["PID", "pid_law", "PARAMS"]
 
 
-class _PIDLaw(ControlLaw):
-    def __init__(self, cfg: "PID", ctx: ControlContext) -> None:
-        self.cfg = cfg
-        self.out = tracked_outputs(ctx.actuated, cfg.name)
-        self.n = len(ctx.actuated)
-        self.tau_max = np.asarray(ctx.tau_max, dtype=float)
-        # (kp, ki, kd) per tracked output row: x, y, z share the position gains, psi has its own
-        position, heading = (cfg.kp, cfg.ki, cfg.kd), (cfg.kp_psi, cfg.ki_psi, cfg.kd_psi)
-        self.gains = {0: position, 1: position, 2: position, 3: heading}
-        # integral states: x, y (earth frame), then z, then psi, as tracked
-        self.n_states = 2 * self.out.horizontal + self.out.depth + self.out.heading
+#: Float block of :func:`pid_law`: the seven gains in field order, then the actuator limits.
+PARAMS = block_layout(gains=7, tau_max=4)
+_TAU_MAX = PARAMS["tau_max"]
+_TRACKED, _COLUMN, _NACT = OUTPUTS["tracked"], OUTPUTS["column"], OUTPUTS["n_act"]
 
-    def __call__(self, t, eta, nu, ref, z):
-        cfg = self.cfg
-        eta, nu, zs = eta.tolist(), nu.tolist(), z.tolist()
-        rows = output_errors(self.out, eta, nu, ref)
-        # one integral state per tracked output, in the order of `rows` (x, y, z, psi)
-        gains = self.gains
-        F = [-(gains[row][0] * e + gains[row][1] * zs[i] + gains[row][2] * de)
-             for i, (row, e, de, _) in enumerate(rows)]
-        body = list(F)
-        column = [None] * len(rows)
-        c, s = math.cos(eta[3]), math.sin(eta[3])
-        if self.out.horizontal:  # rows 0 and 1 are x and y: rotate the earth-frame force into the body
-            body[0], body[1] = c * F[0] + s * F[1], -s * F[0] + c * F[1]
-            column[0], column[1] = self.out.uv_index
-        for i, (row, *_rest) in enumerate(rows):
-            if row == 2:
-                column[i] = self.out.w_index
-            elif row == 3:
-                column[i] = self.out.r_index
-        sat = [min(self.tau_max[col], max(-self.tau_max[col], b)) for col, b in zip(column, body)]
-        excess = [b - bs for b, bs in zip(body, sat)]
-        if self.out.horizontal:  # back to the earth frame, where the integrals live
-            excess[0], excess[1] = c * excess[0] - s * excess[1], s * excess[0] + c * excess[1]
-        tau = np.zeros(self.n)
-        tau[column] = body
-        z_dot = np.array([e + excess[i] / (gains[row][1] * cfg.t_track) for i, (row, e, _, _) in enumerate(rows)])
-        return tau, z_dot
+
+@kernel
+def pid_law(p, q, t, x, ref, tau, z_dot, w):
+    """PID on the earth-frame output errors, with back-calculation anti-windup.
+
+    ``F = -(kp e + ki z + kd e')`` per tracked output (x, y and z with the
+    position gains ``p[0:3]``, psi with ``p[3:6]``), the x-y force rotated into
+    the body (``J11^T F``); the integral of each output is bled at
+    ``(F - F_sat) / (ki t_track)`` while its actuator saturates, the excess
+    rotated back to the earth frame where the integrals live.  ``w[8:12]``
+    the earth-frame force, ``w[12:16]`` the body force, ``w[16:20]`` its excess
+    over the limit.
+    """
+    tracking_errors(q, x, ref, w)
+    i = 0
+    for row in range(4):
+        w[8 + row] = 0.0
+        if q[_TRACKED + row]:
+            o = 3 if row == 3 else 0
+            w[8 + row] = -(p[o] * w[row] + p[o + 1] * x[8 + i] + p[o + 2] * w[4 + row])
+            i += 1
+    for row in range(4):
+        w[12 + row] = w[8 + row]
+    c = math.cos(x[3])
+    s = math.sin(x[3])
+    if q[_TRACKED]:
+        w[12] = c * w[8] + s * w[9]
+        w[13] = -s * w[8] + c * w[9]
+    for col in range(q[_NACT]):
+        tau[col] = 0.0
+    for row in range(4):
+        w[16 + row] = 0.0
+        if q[_TRACKED + row]:
+            col = q[_COLUMN + row]
+            limit = p[_TAU_MAX + col]
+            b = w[12 + row]
+            m = b if b > -limit else -limit
+            w[16 + row] = b - (m if m < limit else limit)
+            tau[col] = b
+    if q[_TRACKED]:
+        e0 = w[16]
+        e1 = w[17]
+        w[16] = c * e0 - s * e1
+        w[17] = s * e0 + c * e1
+    i = 0
+    for row in range(4):
+        if q[_TRACKED + row]:
+            ki = p[4] if row == 3 else p[1]
+            z_dot[i] = w[row] + w[16 + row] / (ki * p[6])
+            i += 1
 
 
 @dataclass(frozen=True)
@@ -91,5 +108,13 @@ class PID(ControllerConfig):
             value = as_float(getattr(self, key), f"controller.{key}", positive=True, max_abs=MAX_GAIN)
             object.__setattr__(self, key, value)
 
-    def build(self, ctx: ControlContext) -> ControlLaw:
-        return _PIDLaw(self, ctx)
+    kernel = staticmethod(pid_law)
+
+    def kernel_inputs(self, ctx: ControlContext) -> LawInputs:
+        """Gains and limits (:data:`PARAMS`), the tracked outputs, one integral per tracked output."""
+        out = tracked_outputs(ctx.actuated, self.name)
+        n = len(ctx.actuated)
+        gains = [self.kp, self.ki, self.kd, self.kp_psi, self.ki_psi, self.kd_psi, self.t_track]
+        limits = [*np.asarray(ctx.tau_max, dtype=float).tolist(), *[math.inf] * (4 - n)]
+        n_states = 2 * out.horizontal + out.depth + out.heading
+        return LawInputs((*gains, *limits), pack_outputs(out, n), n_states)

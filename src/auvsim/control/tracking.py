@@ -12,11 +12,12 @@ import math
 
 import numpy as np
 
+from auvsim.core.kernels import block_layout, kernel
 from auvsim.vehicles.model import coriolis_damping_terms
 from auvsim.vehicles.partition import Partition
 from auvsim.control.base import Reference, TrackedOutputs
 
-__all__ = ["output_errors", "body_accelerations", "model_force"]
+__all__ = ["output_errors", "body_accelerations", "model_force", "OUTPUTS", "pack_outputs", "tracking_errors"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -79,3 +80,41 @@ def model_force(partition: Partition, a: list[float], nu: list[float]) -> np.nda
             force += Mi[j] * aj
         out.append(force)
     return np.array(out)
+
+
+#: Integer block of the tracking laws' kernels: ``tracked`` (4 flags: x, y, z, psi),
+#: ``column`` (4: where the force acting on that output goes in the actuated vector,
+#: u for x, v for y, w for z, r for psi; -1 when not tracked) and ``n_act``.
+OUTPUTS = block_layout(tracked=4, column=4, n_act=1)
+_TRACKED, _COLUMN = OUTPUTS["tracked"], OUTPUTS["column"]
+
+
+def pack_outputs(out: TrackedOutputs, n_actuated: int) -> tuple[int, ...]:
+    """The :data:`OUTPUTS` block of a split's tracked outputs."""
+    iu, iv = out.uv_index if out.horizontal else (-1, -1)
+    tracked = (out.horizontal, out.horizontal, out.depth, out.heading)
+    column = (iu, iv, -1 if out.w_index is None else out.w_index, -1 if out.r_index is None else out.r_index)
+    return (*(int(b) for b in tracked), *column, n_actuated)
+
+
+@kernel
+def tracking_errors(q, x, ref, w):
+    """Output errors ``e = y - y_d`` into ``w[0:4]`` and their rates into ``w[4:8]`` (x, y, z, psi).
+
+    Only the outputs flagged in ``q``'s :data:`OUTPUTS` block are written; the
+    x-y rates are the earth-frame velocity ``J11 nu1``, the heading error is
+    wrapped to ``[-pi, pi)``.  The arithmetic of :func:`output_errors`.
+    """
+    if q[_TRACKED]:
+        c = math.cos(x[3])
+        s = math.sin(x[3])
+        w[0] = x[0] - ref[0]
+        w[1] = x[1] - ref[1]
+        w[4] = (c * x[4] - s * x[5]) - ref[4]
+        w[5] = (s * x[4] + c * x[5]) - ref[5]
+    if q[_TRACKED + 2]:
+        w[2] = x[2] - ref[2]
+        w[6] = x[6] - ref[6]
+    if q[_TRACKED + 3]:
+        w[3] = (x[3] - ref[3] + math.pi) % _TWO_PI - math.pi
+        w[7] = x[7] - ref[7]

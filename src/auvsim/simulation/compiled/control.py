@@ -1,10 +1,13 @@
-"""The controller kernels: computed torque, sliding mode, PID and LQR, and actuator saturation, compiled.
+"""The controllers in the compiled engine, and actuator saturation.
 
-:func:`_control` forms the output errors at the stage state ``S[4]`` against
-the reference row ``R[j]``, applies the scenario's law (the tracking laws'
-commanded accelerations realised through the model force of Eq. 18,
-:func:`_pid`, :func:`_lqr`) and clips the force to the actuator limits, with the
-arithmetic of :mod:`auvsim.control`, operation for operation.
+:func:`_control` applies the scenario's law at the stage state ``S[4]``
+against the reference row ``R[j]`` and clips the force to the actuator limits.
+A law whose configuration has a kernel (:mod:`auvsim.core.kernels`; PID and
+the heading autopilot) is compiled from that kernel, the same function the
+reference engine runs, and reached through a dispatch generated from the
+registry :data:`auvsim.control.CONTROLLERS`.  Computed torque, sliding mode
+and LQR are still written here a second time, with the arithmetic of
+:mod:`auvsim.control`, operation for operation; they are to become kernels too.
 """
 
 from __future__ import annotations
@@ -13,58 +16,28 @@ import math
 
 from numba import njit
 
+from auvsim.control import CONTROLLERS
+from auvsim.core.kernels import compiled, dispatcher, kernel_closure
 from auvsim.simulation.compiled.layout import (
-    CTRL_COMPUTED_TORQUE, CTRL_LQR, CTRL_PID, F_GAIN, F_K, F_MBAR, F_TAU_MAX,
+    CTRL_COMPUTED_TORQUE, CTRL_KERNEL, CTRL_LQR, F_GAIN, F_K, F_MBAR, F_TAU_MAX,
     I_CTRL, I_DEPTH, I_HEADING, I_HORIZ, I_IDX1, I_IDX2, I_IR, I_IU, I_IV, I_IW, I_NACT, I_NUN,
-    I_OFF_GAIN_MATRIX, I_SAT, I_TRACKED,
+    I_OFF_GAIN_MATRIX, I_OFF_LAW_F, I_OFF_LAW_I, I_SAT, I_TRACKED,
 )
 from auvsim.simulation.compiled.plant import _cd_terms
 
 _inline = njit(inline="always")
 
+#: The controller configurations of :data:`auvsim.control.CONTROLLERS` whose law is a kernel,
+#: in registry order: kind ``CTRL_KERNEL + i`` runs ``LAW_KERNELS[i].kernel``.
+LAW_KERNELS: tuple[type, ...] = tuple(cls for cls in CONTROLLERS.values() if cls.kernel is not None)
+#: Every kernel those laws compile (theirs and the ones they call), for the cache's dependency stamp.
+LAW_KERNEL_FUNCTIONS = tuple(kernel_closure(cls.kernel for cls in LAW_KERNELS))
+_law_dispatch, LAW_DISPATCH_SOURCE = dispatcher(tuple(compiled(cls.kernel) for cls in LAW_KERNELS),
+                                                "p, q, t, x, ref, tau, z_dot, w", "law_dispatch")
+_laws = _inline(_law_dispatch)
+
 _TWO_PI = 2.0 * math.pi
 _PI = math.pi
-
-
-# -- controllers: the stage state is S[4]; tau_a goes to U[u, 0:4], z_dot to U[u, 4:8] -------
-@_inline
-def _pid(fb, ib, S, c, s, U, u, W):
-    """PID on the earth-frame errors W[0:8], with back-calculation anti-windup.
-
-    W[8:12] earth-frame force, W[12:16] body force, W[16:20] excess over the limit.
-    """
-    g = F_GAIN
-    horiz = ib[I_HORIZ] != 0
-    i = 0
-    for row in range(4):
-        W[8 + row] = 0.0
-        if ib[I_TRACKED + row]:
-            o = g + 3 if row == 3 else g
-            W[8 + row] = -(fb[o] * W[row] + fb[o + 1] * S[4, 8 + i] + fb[o + 2] * W[4 + row])
-            i += 1
-    for row in range(4):
-        W[12 + row] = W[8 + row]
-    if horiz:
-        W[12] = c * W[8] + s * W[9]
-        W[13] = -s * W[8] + c * W[9]
-    for row in range(4):
-        if ib[I_TRACKED + row]:
-            col = ib[I_IU + row] if row < 2 else ib[I_IW] if row == 2 else ib[I_IR]
-            limit = fb[F_TAU_MAX + col]
-            b = W[12 + row]
-            m = b if b > -limit else -limit
-            W[16 + row] = b - (m if m < limit else limit)
-            U[u, col] = b
-    if horiz:
-        e0, e1 = W[16], W[17]
-        W[16] = c * e0 - s * e1
-        W[17] = s * e0 + c * e1
-    i = 0
-    for row in range(4):
-        if ib[I_TRACKED + row]:
-            ki = fb[g + 4] if row == 3 else fb[g + 1]
-            U[u, 4 + i] = W[row] + W[16 + row] / (ki * fb[g + 6])
-            i += 1
 
 
 @_inline
@@ -130,15 +103,21 @@ def _lqr(fb, ib, model, S, R, j, c, s, U, u, W):
 
 
 @_inline
-def _control(fb, ib, model, S, R, j, c, s, U, u, W):
-    """Saturated actuated force and controller-state derivative at the stage state S[4].
+def _control(fb, ib, model, t, S, R, j, c, s, U, u, W):
+    """Saturated actuated force and controller-state derivative at the stage state S[4] and time t.
 
-    ``R[j]`` is the reference, ``c``, ``s`` cos and sin of the heading.  W[0:4]
-    holds the output errors, W[4:8] their rates; for the tracking laws W[8:12]
-    the commanded output accelerations and W[12:16] the body accelerations;
-    :func:`_pid` and :func:`_lqr` say what else they use.
+    ``R[j]`` is the reference, ``c``, ``s`` cos and sin of the heading.  A law
+    with a kernel (kind ``CTRL_KERNEL`` on) runs it on its own blocks.  For
+    the others W[0:4] holds the output errors, W[4:8] their rates; for the
+    tracking laws W[8:12] the commanded output accelerations and W[12:16] the
+    body accelerations; :func:`_lqr` says what else it uses.
     """
     kind = ib[I_CTRL]
+    if kind >= CTRL_KERNEL:
+        _laws(kind - CTRL_KERNEL, fb[ib[I_OFF_LAW_F]:], ib[ib[I_OFF_LAW_I]:], t, S[4], R[j],
+              U[u, 0:4], U[u, 4:8], W)
+        _saturate(fb, ib, U, u)
+        return
     g = F_GAIN
     uu, v, w, r = S[4, 4], S[4, 5], S[4, 6], S[4, 7]
     # output errors e = y - y_d and their rates: x, y, z, psi
@@ -153,9 +132,7 @@ def _control(fb, ib, model, S, R, j, c, s, U, u, W):
     if ib[I_HEADING]:
         W[3] = (S[4, 3] - R[j, 3] + _PI) % _TWO_PI - _PI
         W[7] = r - R[j, 7]
-    if kind == CTRL_PID:
-        _pid(fb, ib, S, c, s, U, u, W)
-    elif kind == CTRL_LQR:
+    if kind == CTRL_LQR:
         _lqr(fb, ib, model, S, R, j, c, s, U, u, W)
     else:
         for row in range(4):
@@ -179,6 +156,12 @@ def _control(fb, ib, model, S, R, j, c, s, U, u, W):
         if ib[I_HEADING]:
             W[12 + ib[I_IR]] = W[11]
         _model_force(fb, ib, model, uu, v, w, r, W, 12, U, u)
+    _saturate(fb, ib, U, u)
+
+
+@_inline
+def _saturate(fb, ib, U, u):
+    """Clip the actuated force U[u, 0:n_act] to the actuator limits, when some limit is finite."""
     if ib[I_SAT]:
         for i in range(ib[I_NACT]):
             hi = fb[F_TAU_MAX + i]

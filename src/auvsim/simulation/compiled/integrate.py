@@ -23,22 +23,22 @@ offsets of :mod:`~auvsim.simulation.compiled.layout`.
 
 Numba's disk cache notices edits of this file only.  The kernels compile code
 from other files: the reference path's scalar functions
-(:data:`SHARED_FUNCTIONS`, from :mod:`auvsim.vehicles.model`) and the component
-modules of this package (:data:`KERNEL_MODULES`).  So :data:`DEPENDENCY_STAMP`
+(:data:`SHARED_FUNCTIONS`, from :mod:`auvsim.vehicles.model`), the component
+modules of this package (:data:`KERNEL_MODULES`), and the law kernels of the
+controller registry with the dispatch generated from it.  So :data:`DEPENDENCY_STAMP`
 (a hash of their source) is compiled into the cache and checked on import; a
 mismatch recompiles every function of :data:`CACHED_FUNCTIONS`.
 """
 
 from __future__ import annotations
 
-import hashlib
-import inspect
 import math
 
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from auvsim.core.kernels import source_stamp
 from auvsim.simulation.compiled import control as _control_module
 from auvsim.simulation.compiled import layout as _layout_module
 from auvsim.simulation.compiled import paths as _paths_module
@@ -56,21 +56,14 @@ __all__ = ["advance", "advance_held", "SHARED_FUNCTIONS", "KERNEL_MODULES", "DEP
            "CACHED_FUNCTIONS"]
 
 
-def _source_stamp(*funcs) -> int:
-    """A 60-bit hash of the source of ``funcs``, functions or modules (0 when the source is unavailable)."""
-    try:
-        text = "".join(inspect.getsource(f) for f in funcs)
-    except (OSError, TypeError):
-        return 0
-    return int(hashlib.sha256(text.encode()).hexdigest()[:15], 16)
-
-
 #: The reference path's scalar functions that the kernel compiles (from auvsim.vehicles.model).
 SHARED_FUNCTIONS = (coriolis_damping_terms, current_terms)
 #: The modules of this package whose kernels :func:`advance` and :func:`advance_held` compile.
 KERNEL_MODULES = (_layout_module, _paths_module, _control_module, _plant_module)
-#: Hash of their source and of :data:`SHARED_FUNCTIONS`, compiled into the cache by :func:`_compiled_stamp`.
-DEPENDENCY_STAMP = _source_stamp(*SHARED_FUNCTIONS, *KERNEL_MODULES)
+#: Hash of their source, of :data:`SHARED_FUNCTIONS`, of the law kernels and of the dispatch generated
+#: from the controller registry, compiled into the cache by :func:`_compiled_stamp`.
+DEPENDENCY_STAMP = source_stamp((*SHARED_FUNCTIONS, *KERNEL_MODULES, *_control_module.LAW_KERNEL_FUNCTIONS,
+                                 _control_module.LAW_DISPATCH_SOURCE))
 
 
 # Every helper is inlined into :func:`advance` (inline="always"), which is compiled
@@ -221,7 +214,7 @@ def advance(fb, ib, X, hold, n0, n1, out_t, out_eta, out_nu, out_tau, k):
             u = 0 if sampled or st == 0 else 1
             if hold_step or not sampled:
                 if st == 0 or not sampled:
-                    _control(fb, ib, model, S, R, j, c, s, U, u, W)
+                    _control(fb, ib, model, ts, S, R, j, c, s, U, u, W)
             if st == 0:
                 if n == next_rec or n == N:
                     if n == next_rec:

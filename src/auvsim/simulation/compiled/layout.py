@@ -6,7 +6,8 @@ Everything the kernels read is in two flat arrays: ``fb`` (float64) and
 ``ib`` (int64), laid out by the ``F_*`` and ``I_*`` offsets below.  Variable
 length data (disturbance sinusoids, current samples, waypoint spline, heading
 table, LQR gain matrix) follow the fixed part of ``fb`` at offsets stored in
-``ib``.  Trajectory and controller kinds are small integers (``TRAJ_*``,
+``ib``; a law with a kernel reads its own blocks ``p`` (in ``fb``) and ``q``
+(after the fixed part of ``ib``), laid out by its module.  Trajectory and controller kinds are small integers (``TRAJ_*``,
 ``CTRL_*``) that :mod:`auvsim.simulation.compiled.pack` maps from the Python registries.
 :mod:`~auvsim.simulation.compiled.pack` writes this layout and the kernels
 (:mod:`~auvsim.simulation.compiled.paths`, :mod:`~auvsim.simulation.compiled.control`,
@@ -52,7 +53,9 @@ I_HEAD_N = 33      # waypoint heading table length
 I_OFF_HEAD = 34    # fb offset of heading times (n) then values (n)
 I_TRACKED = 35     # 4 slots: 1 when output x, y, z, psi is tracked
 I_OFF_GAIN_MATRIX = 39  # fb offset of the LQR gain K (n_act x 2 n_act, row major)
-I_SIZE = 40
+I_OFF_LAW_F = 40   # fb offset of a kernel law's float block p
+I_OFF_LAW_I = 41   # ib offset of its integer block q (after I_SIZE)
+I_SIZE = 42
 
 # -- float layout (fb) ----------------------------------------------------------------------
 F_DT = 0           # dt [s]
@@ -74,7 +77,10 @@ F_CUR = 106        # step, Vc (2), Vc_dot (2) of a constant current
 F_SIZE = 111
 
 TRAJ_CIRCLE, TRAJ_EIGHT, TRAJ_LINE, TRAJ_WAYPOINTS = 0, 1, 2, 3
-CTRL_COMPUTED_TORQUE, CTRL_SLIDING_MODE, CTRL_PID, CTRL_LQR = 0, 1, 2, 3
+CTRL_COMPUTED_TORQUE, CTRL_SLIDING_MODE, CTRL_LQR = 0, 1, 3
+#: Controller kinds from this one on are the laws with a kernel, in the order of
+#: :data:`auvsim.simulation.compiled.control.LAW_KERNELS`.
+CTRL_KERNEL = 4
 CUR_NONE, CUR_CONSTANT, CUR_GRID = 0, 1, 2
 #: Spline order of a waypoint path (quintic).
 WP_ORDER = 6

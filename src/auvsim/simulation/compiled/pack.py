@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auvsim.control import LQR, PID, ComputedTorque, SlidingMode, tracked_outputs
+from auvsim.control import LQR, ComputedTorque, KernelLaw, SlidingMode, tracked_outputs
 from auvsim.environment.currents import CURRENTS
 from auvsim.environment.disturbances import DISTURBANCES
 from auvsim.core.errors import ConfigError
@@ -45,6 +45,7 @@ from auvsim.guidance.trajectories import (
     WaypointTrajectory,
 )
 from auvsim.simulation.compiled import layout as K
+from auvsim.simulation.compiled.control import LAW_KERNELS
 
 __all__ = ["Packed", "pack", "pack_plant", "supports", "plant_supports", "CONTROLLER_KINDS",
            "CONTROLLER_MATRICES", "TRAJECTORY_KINDS"]
@@ -90,11 +91,12 @@ TRAJECTORY_KINDS: dict[type, tuple[int, Callable]] = {
     WaypointTrajectory: (K.TRAJ_WAYPOINTS, _waypoints),
 }
 
-#: Registry: built-in controller class -> (kernel kind, gain names in packed order).
+#: Registry: built-in controller class without a law kernel -> (kernel kind, gain names in packed order).
+#: A controller whose configuration has a kernel needs no entry: it is in
+#: :data:`~auvsim.simulation.compiled.control.LAW_KERNELS`, from the controller registry.
 CONTROLLER_KINDS: dict[type, tuple[int, tuple[str, ...]]] = {
     ComputedTorque: (K.CTRL_COMPUTED_TORQUE, ("kp", "kd")),
     SlidingMode: (K.CTRL_SLIDING_MODE, ("lam", "k", "phi", "eta")),
-    PID: (K.CTRL_PID, ("kp", "ki", "kd", "kp_psi", "ki_psi", "kd_psi", "t_track")),
     LQR: (K.CTRL_LQR, ()),
 }
 
@@ -137,7 +139,7 @@ def supports(scenario: Scenario) -> str | None:
     reason = reference_only(s)
     if reason is not None:
         return reason
-    if type(s.controller) not in CONTROLLER_KINDS:
+    if type(s.controller) not in CONTROLLER_KINDS and type(s.controller) not in LAW_KERNELS:
         return f"the controller {type(s.controller).__name__} has no compiled implementation"
     if type(s.trajectory) not in TRAJECTORY_KINDS:
         return f"the trajectory {type(s.trajectory).__name__} has no compiled implementation"
@@ -251,9 +253,8 @@ def pack(scenario: Scenario) -> Packed:
     model = s.model_vehicle()
     part = partition(model, s.actuated)
     cfg = s.controller
-    ctrl_kind, gain_names = CONTROLLER_KINDS[type(cfg)]
+    law = loop.law
     traj_kind, traj_packer = TRAJECTORY_KINDS[type(s.trajectory)]
-    out = tracked_outputs(s.actuated, cfg.name)
     pos = {d: i for i, d in enumerate(s.actuated)}
     n_act, n_un = len(part.idx1), len(part.idx2)
     nz = loop.n_controller_states
@@ -269,9 +270,21 @@ def pack(scenario: Scenario) -> Packed:
     ib[K.I_NX] = nx
     ib[K.I_NUN] = n_un
     ib[K.I_IDX2:K.I_IDX2 + n_un] = part.idx2
-    ib[K.I_TRAJ], ib[K.I_CTRL] = traj_kind, ctrl_kind
-    ib[K.I_HORIZ], ib[K.I_DEPTH], ib[K.I_HEADING] = out.horizontal, out.depth, out.heading
-    ib[K.I_TRACKED:K.I_TRACKED + 4] = [out.horizontal, out.horizontal, out.depth, out.heading]
+    ib[K.I_TRAJ] = traj_kind
+    ib_tail: list[int] = []
+    if isinstance(law, KernelLaw):  # the law's own blocks; the heading reference when yaw is actuated
+        ib[K.I_CTRL] = K.CTRL_KERNEL + LAW_KERNELS.index(type(cfg))
+        ib[K.I_HEADING] = "r" in pos
+        ib[K.I_OFF_LAW_F] = _segments(tail, [np.asarray(law.p, dtype=float)])[0]
+        ib[K.I_OFF_LAW_I] = K.I_SIZE
+        ib_tail.extend(law.q)
+        gain_names: tuple[str, ...] = ()
+    else:
+        ctrl_kind, gain_names = CONTROLLER_KINDS[type(cfg)]
+        out = tracked_outputs(s.actuated, cfg.name)
+        ib[K.I_CTRL] = ctrl_kind
+        ib[K.I_HORIZ], ib[K.I_DEPTH], ib[K.I_HEADING] = out.horizontal, out.depth, out.heading
+        ib[K.I_TRACKED:K.I_TRACKED + 4] = [out.horizontal, out.horizontal, out.depth, out.heading]
     for slot, dof in ((K.I_IU, "u"), (K.I_IV, "v"), (K.I_IW, "w"), (K.I_IR, "r")):
         ib[slot] = pos.get(dof, -1)
     ib[K.I_SAT] = loop.saturates
@@ -300,4 +313,5 @@ def pack(scenario: Scenario) -> Packed:
     x0 = np.zeros(K.NX_MAX)
     x0[:nx] = np.concatenate([np.asarray(s.x0, dtype=float), loop.law.initial_state()])
     n_rec = record_indices(n_steps, s.record_every).size
-    return Packed(np.concatenate([fb, tail]), ib, x0, nx, n_rec)
+    return Packed(np.concatenate([fb, tail]), np.concatenate([ib, np.asarray(ib_tail, dtype=np.int64)]),
+                  x0, nx, n_rec)
