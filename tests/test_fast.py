@@ -35,7 +35,11 @@ from auvsim.control.autopilot import heading_autopilot_law
 from auvsim.control.pid import pid_law
 from auvsim.control.tracking import tracking_errors
 from auvsim.core.kernels import source_stamp
+from auvsim.guidance.trajectories.base import tangent_heading
+from auvsim.guidance.trajectories.orbits import circle_path
+from auvsim.guidance.trajectories.sine import sine_path
 from auvsim.simulation.compiled import control as compiled_control
+from auvsim.simulation.compiled import paths as compiled_paths
 from auvsim.simulation.compiled import integrate
 from auvsim.simulation.compiled.control import LAW_KERNELS
 from auvsim.simulation.compiled.pack import CONTROLLER_KINDS
@@ -92,6 +96,12 @@ TRAJECTORY_CASES = {
                                   actuated=("u", "v", "r"), controller="sliding-mode"),
     "line, depth": dict(trajectory={"kind": "line", "start": [10, 1, 0], "heading": 0.7, "speed": 0.4,
                                     "dive_rate": 0.1}, actuated=("u", "v", "w"), controller="pid"),
+    "sine, x-y and heading": dict(trajectory={"kind": "sine", "start": [11, 0, 0], "heading": 0.3, "speed": 0.6,
+                                              "amplitude": 3.0, "wavelength": 40.0}, actuated=("u", "v", "r")),
+    "sine, heading autopilot": dict(trajectory={"kind": "sine", "heading": 0.3, "speed": 0.6, "amplitude": 3.0,
+                                                "wavelength": 40.0, "dive_rate": 0.02},
+                                    actuated=("u", "w", "r"), controller="heading-autopilot",
+                                    vehicle="vu2023-consistent", x0=(0, 0, 0, 0.3, 0.6, 0, 0, 0)),
     "line, heading": dict(trajectory={"kind": "line", "start": [10, 1, 0], "heading": -2.5, "speed": 0.4},
                           actuated=("u", "v", "r")),
     "waypoints, heading, past the end": dict(trajectory=WAYPOINTS, actuated=("u", "v", "r"), duration=30.0),
@@ -289,9 +299,11 @@ def test_kernel_cache_tracks_the_shared_model_source():
     assert set(integrate.SHARED_FUNCTIONS) == {coriolis_damping_terms, current_terms}
     assert {m.__name__ for m in integrate.KERNEL_MODULES} == {
         f"auvsim.simulation.compiled.{name}" for name in ("layout", "paths", "control", "plant")}
-    laws = compiled_control.LAW_KERNEL_FUNCTIONS
+    laws, paths = compiled_control.LAW_KERNEL_FUNCTIONS, compiled_paths.PATH_KERNEL_FUNCTIONS
     assert {pid_law, heading_autopilot_law, tracking_errors} <= set(laws)
-    sources = (*integrate.SHARED_FUNCTIONS, *integrate.KERNEL_MODULES, *laws, compiled_control.LAW_DISPATCH_SOURCE)
+    assert {tangent_heading, circle_path, sine_path} <= set(paths)
+    sources = (*integrate.SHARED_FUNCTIONS, *integrate.KERNEL_MODULES, *laws, compiled_control.LAW_DISPATCH_SOURCE,
+               *paths, compiled_paths.PATH_DISPATCH_SOURCE)
     assert integrate._compiled_stamp() == integrate.DEPENDENCY_STAMP == source_stamp(sources)
     for fewer in (sources[:1], sources[:-1], sources[1:], [s for s in sources if s is not pid_law]):
         assert source_stamp(fewer) != integrate.DEPENDENCY_STAMP

@@ -18,6 +18,7 @@ from auvsim.guidance.trajectories import (
     HelixTrajectory,
     LineTrajectory,
     Trajectory,
+    SineTrajectory,
     WaypointTrajectory,
     trajectory_from_dict,
 )
@@ -35,6 +36,8 @@ CASES = {
     "line": (LineTrajectory(start=(1, 2, 3), heading=2.0, speed=0.7, dive_rate=0.01), 10.0),
     "line-hover": (LineTrajectory(heading=-1.0, speed=0.0, dive_rate=0.05), 10.0),
     "waypoints": (WaypointTrajectory(points=SQUARE, speed=0.6), 10.0),
+    "sine": (SineTrajectory(start=(1, -2, 3), heading=2.5, speed=0.8, amplitude=4.0, wavelength=30.0,
+                            dive_rate=-0.02), 10.0),
 }
 SETTINGS = settings(max_examples=examples(60), deadline=None)
 
@@ -238,6 +241,25 @@ def test_vertical_waypoints_hold_zero_heading():
     assert eta[-1, 2] == 5.0 and traj.moves_depth
 
 
+@SETTINGS
+@given(t=st.floats(-1000, 1000), heading=st.floats(-4, 4), amplitude=st.floats(0, 20))
+def test_sine_weaves_about_its_line(t, heading, amplitude):
+    """In the line's frame: along = speed t, across = A sin(2 pi speed t / wavelength), and the heading
+    swings about chi by atan of the lateral slope, never more than atan(2 pi A / wavelength)."""
+    tr = SineTrajectory(start=(3, 4, 1), heading=heading, speed=0.6, amplitude=amplitude, wavelength=40.0)
+    eta, eta_dot, _ = tr.evaluate(t)
+    d = eta[:2] - np.array([3.0, 4.0])
+    along = d[0] * math.cos(heading) + d[1] * math.sin(heading)
+    across = -d[0] * math.sin(heading) + d[1] * math.cos(heading)
+    k = 2 * math.pi / 40.0
+    assert along == pytest.approx(0.6 * t, abs=1e-9)
+    assert across == pytest.approx(amplitude * math.sin(k * 0.6 * t), abs=1e-9)
+    swing = math.atan(amplitude * k * math.cos(k * 0.6 * t))
+    assert eta[3] == pytest.approx(heading + swing, abs=1e-12)
+    assert abs(eta[3] - heading) <= math.atan(amplitude * k) + 1e-12
+    assert eta[2] == 1.0 and eta_dot[2] == 0.0
+
+
 @pytest.mark.parametrize("name", CASES)
 def test_vectorised_equals_scalar(name):
     traj, _ = CASES[name]
@@ -262,6 +284,8 @@ def test_vectorised_equals_scalar(name):
         (LineTrajectory(dive_rate=-0.1), None, None, True),
         (WaypointTrajectory(points=[[0, 0, 1], [5, 0, 1]]), None, None, False),
         (WaypointTrajectory(points=[[0, 0, 1], [5, 0, 2]]), None, None, True),
+        (SineTrajectory(), None, None, False),
+        (SineTrajectory(dive_rate=0.1), None, None, True),
     ],
 )
 def test_period_and_depth_flags(traj, period, horizontal, moves_depth):
@@ -271,7 +295,7 @@ def test_period_and_depth_flags(traj, period, horizontal, moves_depth):
 
 
 def test_registry():
-    assert set(TRAJECTORIES) == {"circle", "helix", "figure-eight", "line", "waypoints"}
+    assert set(TRAJECTORIES) == {"circle", "helix", "figure-eight", "line", "waypoints", "sine"}
     for kind, cls in TRAJECTORIES.items():
         assert cls.kind == kind and issubclass(cls, Trajectory)
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -321,6 +345,10 @@ def test_defaults_from_dict():
         ({"kind": "circle", "center": [1, 2, 3]}, ConfigError, r"trajectory\.center must have 2 entries"),
         ({"kind": "line", "start": [0, 0]}, ConfigError, r"trajectory\.start must have 3 entries"),
         ({"kind": "line", "speed": -0.1}, ConfigError, r"trajectory\.speed must be >= 0"),
+        ({"kind": "sine", "speed": 0}, ConfigError, r"trajectory\.speed must be > 0"),
+        ({"kind": "sine", "amplitude": -1}, ConfigError, r"trajectory\.amplitude must be >= 0"),
+        ({"kind": "sine", "wavelength": 0}, ConfigError, r"trajectory\.wavelength must be > 0"),
+        ({"kind": "sine", "heading": "north"}, ConfigTypeError, r"trajectory\.heading must be a number"),
         ({"kind": "waypoints"}, ConfigError, r"missing key 'trajectory\.points'"),
         ({"kind": "waypoints", "points": [[0, 0, 0]]}, ConfigError, r"trajectory\.points must have at least 2 "),
         ({"kind": "waypoints", "points": "abc"}, ConfigTypeError, r"trajectory\.points must be a list"),

@@ -129,8 +129,11 @@ def block_layout(**sizes: int) -> dict[str, int]:
     return offsets
 
 
-def dispatcher(kernels: tuple, arguments: str, name: str = "dispatch") -> tuple[Callable, str]:
-    """A function ``dispatch(kind, <arguments>)`` calling ``kernels[kind](<arguments>)``, and its source.
+def dispatcher(kernels: tuple, arguments: str, name: str = "dispatch", default: float | None = None
+               ) -> tuple[Callable, str]:
+    """A function ``dispatch(kind, <arguments>)`` returning ``kernels[kind](<arguments>)``, and its source.
+
+    An unknown ``kind`` returns ``default``.
 
     The compiled engine composes the components of a registry with it: Numba
     has no call through a table of functions that it can inline, so the
@@ -140,12 +143,13 @@ def dispatcher(kernels: tuple, arguments: str, name: str = "dispatch") -> tuple[
     """
     if not arguments.replace(",", " ").replace("_", "").replace(" ", "").isalnum():
         raise ValueError(f"dispatcher: arguments must be a list of names, got {arguments!r}")
+    if default is not None and not isinstance(default, float):
+        raise TypeError(f"dispatcher: default must be a float or None, got {default!r}")
     lines = [f"def {name}(kind, {arguments}):"]
     for i in range(len(kernels)):
         lines.append(f"    {'if' if i == 0 else 'elif'} kind == {i}:")
-        lines.append(f"        _k{i}({arguments})")
-    if not kernels:
-        lines.append("    pass")
+        lines.append(f"        return _k{i}({arguments})")
+    lines.append(f"    return {default!r}")
     source = "\n".join(lines) + "\n"
     namespace = {f"_k{i}": k for i, k in enumerate(kernels)}
     exec(compile(source, f"<auvsim {name}>", "exec"), namespace)  # noqa: S102 - generated from a registry

@@ -36,12 +36,45 @@ import numpy as np
 
 from auvsim.core.config import as_float, as_vector
 from auvsim.core.errors import ConfigError
+from auvsim.core.kernels import block_layout, kernel
 
-__all__ = ["SPEED_EPS", "Trajectory"]
+__all__ = ["SPEED_EPS", "Trajectory", "REFERENCE", "tangent_heading"]
 
 #: Horizontal speed [m/s] below which the tangent heading is taken as undefined.
 SPEED_EPS = 1e-9
 _TWO_PI = 2.0 * math.pi
+_STILL = SPEED_EPS * SPEED_EPS
+
+#: The reference row that a path kernel writes and a control law reads: eta_d, its first and second
+#: derivatives (each x, y, z, psi) and the horizontal jerk (the third derivatives of x_d and y_d).
+REFERENCE = block_layout(eta=4, eta_dot=4, eta_ddot=4, jerk=2)
+
+
+@kernel
+def tangent_heading(ref, reference, still):
+    """The tangent heading of the path in the reference row ``ref``, and its derivatives, into ``ref``.
+
+    ``psi_d = atan2(y_d', x_d')`` on the 2 pi branch nearest ``reference``
+    (a continuous heading within pi of it), ``psi_d'`` and ``psi_d''`` from
+    the path's derivatives; ``reference`` and zero rates where the squared
+    horizontal speed is below ``still`` [m^2/s^2].  The arithmetic of
+    :func:`_tangent_heading`.
+    """
+    vx = ref[4]
+    vy = ref[5]
+    ax = ref[8]
+    ay = ref[9]
+    sq = vx * vx + vy * vy
+    if sq < still:
+        ref[3] = reference
+        ref[7] = 0.0
+        ref[11] = 0.0
+    else:
+        raw = math.atan2(vy, vx)
+        ref[3] = raw + _TWO_PI * np.rint((reference - raw) / _TWO_PI)
+        d1 = (vx * ay - vy * ax) / sq
+        ref[7] = d1
+        ref[11] = ((vx * ref[13] - vy * ref[12]) - d1 * 2.0 * (vx * ax + vy * ay)) / sq
 
 
 def _tangent_heading(
@@ -97,6 +130,21 @@ class Trajectory:
 
     #: Registry name, the ``kind`` key of a scenario's trajectory table.
     kind: ClassVar[str] = ""
+    #: The path's scalar kernel ``path(p, q, t, ref) -> heading`` (see :meth:`kernel_inputs`), or None
+    #: for a kind that provides :meth:`_derivatives` and :meth:`_heading_reference` instead.  Set it
+    #: with ``kernel = staticmethod(path)`` and no annotation.
+    kernel = None
+
+    def kernel_inputs(self) -> tuple[tuple[float, ...], tuple[int, ...]]:
+        """The float and integer blocks that :attr:`kernel` reads, in the kind's own layout.
+
+        The kernel writes the path's position, velocity, acceleration
+        ([0:3], [4:7], [8:11] of the :data:`REFERENCE` row) and horizontal
+        jerk [12:14] at time ``t`` and returns a continuous heading within pi
+        of the tangent heading (the heading where the path stands still);
+        :func:`tangent_heading` does the rest, in both engines.
+        """
+        raise NotImplementedError  # pragma: no cover - a kind with a kernel defines it
 
     # -- what a subclass provides ---------------------------------------------------------
     def _derivatives(self, t: np.ndarray) -> np.ndarray:
@@ -140,11 +188,27 @@ class Trajectory:
         """
         t_arr = np.asarray(t, dtype=float)
         flat = t_arr.reshape(-1)
+        shape = t_arr.shape + (4,)
+        if type(self).kernel is not None and type(self)._derivatives is Trajectory._derivatives:
+            # (a subclass that provides its own derivatives keeps them, kernel or not)
+            rows = self._kernel_rows(flat)
+            return (rows[:, 0:4].reshape(shape), rows[:, 4:8].reshape(shape), rows[:, 8:12].reshape(shape))
         p = self._derivatives(flat)
         psi = _tangent_heading(p[1], p[2], p[3], self._heading_reference(flat))
         out = np.concatenate((p[:3], psi[:, :, None]), axis=2)
-        shape = t_arr.shape + (4,)
         return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
+
+    def _kernel_rows(self, t: np.ndarray) -> np.ndarray:
+        """Reference rows (:data:`REFERENCE`) at the times ``t`` from the kind's kernel, run in Python."""
+        path = type(self).kernel
+        p, q = self.kernel_inputs()
+        out = np.empty((t.size, REFERENCE["size"]))
+        row = [0.0] * REFERENCE["size"]
+        for k, tk in enumerate(t.tolist()):
+            heading = path(p, q, tk, row)
+            tangent_heading(row, heading, _STILL)
+            out[k] = row
+        return out
 
     @property
     def period(self) -> float | None:

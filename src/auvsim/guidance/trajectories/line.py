@@ -6,11 +6,26 @@ import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-import numpy as np
-
+from auvsim.core.kernels import block_layout, kernel
 from auvsim.guidance.trajectories.base import Trajectory
 
-__all__ = ["LineTrajectory"]
+__all__ = ["LineTrajectory", "line_path", "LINE"]
+
+#: Float block of :func:`line_path`: start (x0, y0, z0), velocity (3) and heading.
+LINE = block_layout(start=3, velocity=3, heading=1)
+_S, _V, _H = LINE["start"], LINE["velocity"], LINE["heading"]
+
+
+@kernel
+def line_path(p, q, t, ref):
+    """The line at ``t`` into the reference row: ``start + t velocity``; returns its heading."""
+    for j in range(3):
+        ref[j] = p[_S + j] + t * p[_V + j]
+        ref[4 + j] = p[_V + j]
+        ref[8 + j] = 0.0
+    ref[12] = 0.0
+    ref[13] = 0.0
+    return p[_H]
 
 
 @dataclass(frozen=True)
@@ -49,17 +64,12 @@ class LineTrajectory(Trajectory):
         self._set_float("speed", nonneg=True)
         self._set_float("dive_rate")
 
-    def _derivatives(self, t: np.ndarray) -> np.ndarray:
-        velocity = np.array(
-            [self.speed * math.cos(self.heading), self.speed * math.sin(self.heading), self.dive_rate]
-        )
-        out = np.zeros((4, t.size, 3))
-        out[0] = np.asarray(self.start) + t[:, None] * velocity
-        out[1] = velocity
-        return out
+    kernel = staticmethod(line_path)
 
-    def _heading_reference(self, t: np.ndarray) -> np.ndarray:
-        return np.full(t.shape, self.heading)
+    def kernel_inputs(self) -> tuple[tuple[float, ...], tuple[int, ...]]:
+        """Start, velocity ``(speed cos(heading), speed sin(heading), dive_rate)`` and heading (:data:`LINE`)."""
+        velocity = (self.speed * math.cos(self.heading), self.speed * math.sin(self.heading), self.dive_rate)
+        return (*self.start, *velocity, self.heading), ()
 
     @property
     def moves_depth(self) -> bool:

@@ -11,13 +11,70 @@ import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-import numpy as np
-
+from auvsim.core.kernels import block_layout, kernel
 from auvsim.guidance.trajectories.base import Trajectory
 
-__all__ = ["CircleTrajectory", "HelixTrajectory", "FigureEightTrajectory"]
+__all__ = ["CircleTrajectory", "HelixTrajectory", "FigureEightTrajectory", "circle_path", "figure_eight_path",
+           "CIRCLE", "FIGURE_EIGHT"]
 
 _TWO_PI = 2.0 * math.pi
+
+#: Float block of :func:`circle_path`: centre (2), radius, rate, phase, depth, dive rate, the heading's
+#: offset from the polar angle (``sign(omega) pi/2``), and the amplitudes of the derivatives
+#: ``(-R w, R w)``, ``-R w^2`` and ``(R w^3, -R w^3)``, formed once from the fields.
+CIRCLE = block_layout(center=2, radius=1, omega=1, phase=1, depth=1, dive_rate=1, offset=1,
+                      velocity=2, acceleration=1, jerk=2)
+_CC, _CR, _CW, _CP, _CD, _CZ, _CO, _CV, _CA, _CJ = (CIRCLE[k] for k in (
+    "center", "radius", "omega", "phase", "depth", "dive_rate", "offset", "velocity", "acceleration", "jerk"))
+#: Float block of :func:`figure_eight_path`: centre (2), half-widths a and b, rate, depth, the heading
+#: reference ``-sign(omega) pi/2``, and the amplitudes of the derivatives ``(a w, 2 b w)``,
+#: ``(-a w^2, -4 b w^2)`` and ``(-a w^3, -8 b w^3)``.
+FIGURE_EIGHT = block_layout(center=2, a=1, b=1, omega=1, depth=1, heading=1, velocity=2, acceleration=2,
+                            jerk=2)
+_EC, _EA, _EB, _EW, _ED, _EH, _EV, _EAC, _EJ = (FIGURE_EIGHT[k] for k in (
+    "center", "a", "b", "omega", "depth", "heading", "velocity", "acceleration", "jerk"))
+
+
+@kernel
+def circle_path(p, q, t, ref):
+    """The circle (or helix) at ``t`` into the reference row; returns the polar angle plus the offset."""
+    theta = p[_CW] * t + p[_CP]
+    c = math.cos(theta)
+    s = math.sin(theta)
+    ref[0] = p[_CC] + p[_CR] * c
+    ref[1] = p[_CC + 1] + p[_CR] * s
+    ref[2] = p[_CD] + p[_CZ] * t
+    ref[4] = p[_CV] * s
+    ref[5] = p[_CV + 1] * c
+    ref[6] = p[_CZ]
+    ref[8] = p[_CA] * c
+    ref[9] = p[_CA] * s
+    ref[10] = 0.0
+    ref[12] = p[_CJ] * s
+    ref[13] = p[_CJ + 1] * c
+    return theta + p[_CO]
+
+
+@kernel
+def figure_eight_path(p, q, t, ref):
+    """The figure eight at ``t`` into the reference row; returns its constant heading reference."""
+    w = p[_EW]
+    s1 = math.sin(w * t)
+    c1 = math.cos(w * t)
+    s2 = math.sin(2.0 * w * t)
+    c2 = math.cos(2.0 * w * t)
+    ref[0] = p[_EC] + p[_EA] * s1
+    ref[1] = p[_EC + 1] + p[_EB] * s2
+    ref[2] = p[_ED]
+    ref[4] = p[_EV] * c1
+    ref[5] = p[_EV + 1] * c2
+    ref[6] = 0.0
+    ref[8] = p[_EAC] * s1
+    ref[9] = p[_EAC + 1] * s2
+    ref[10] = 0.0
+    ref[12] = p[_EJ] * c1
+    ref[13] = p[_EJ + 1] * c2
+    return p[_EH]
 
 
 @dataclass(frozen=True)
@@ -63,21 +120,13 @@ class CircleTrajectory(Trajectory):
     def _dive_rate(self) -> float:
         return 0.0
 
-    def _derivatives(self, t: np.ndarray) -> np.ndarray:
-        w, rad = self.omega, self.radius
-        theta = w * t + self.phase
-        c, s = np.cos(theta), np.sin(theta)
-        out = np.zeros((4, t.size, 3))
-        out[0, :, 0] = self.center[0] + rad * c
-        out[0, :, 1] = self.center[1] + rad * s
-        out[0, :, 2] = self.depth + self._dive_rate() * t
-        out[1, :, 0], out[1, :, 1], out[1, :, 2] = -rad * w * s, rad * w * c, self._dive_rate()
-        out[2, :, 0], out[2, :, 1] = -rad * w**2 * c, -rad * w**2 * s
-        out[3, :, 0], out[3, :, 1] = rad * w**3 * s, -rad * w**3 * c
-        return out
+    kernel = staticmethod(circle_path)
 
-    def _heading_reference(self, t: np.ndarray) -> np.ndarray:
-        return self.omega * t + self.phase + math.copysign(math.pi / 2, self.omega)
+    def kernel_inputs(self) -> tuple[tuple[float, ...], tuple[int, ...]]:
+        """The :data:`CIRCLE` block."""
+        rad, w = self.radius, self.omega
+        return (*self.center, rad, w, self.phase, self.depth, self._dive_rate(), math.copysign(math.pi / 2, w),
+                -rad * w, rad * w, -rad * w**2, rad * w**3, -rad * w**3), ()
 
     @property
     def period(self) -> float | None:
@@ -165,23 +214,15 @@ class FigureEightTrajectory(Trajectory):
         self._set_rate("omega")
         self._set_float("depth")
 
-    def _derivatives(self, t: np.ndarray) -> np.ndarray:
-        w, a, b = self.omega, self.a, self.b
-        s1, c1 = np.sin(w * t), np.cos(w * t)
-        s2, c2 = np.sin(2 * w * t), np.cos(2 * w * t)
-        out = np.zeros((4, t.size, 3))
-        out[0, :, 0], out[0, :, 1] = self.center[0] + a * s1, self.center[1] + b * s2
-        out[0, :, 2] = self.depth
-        out[1, :, 0], out[1, :, 1] = a * w * c1, 2 * b * w * c2
-        out[2, :, 0], out[2, :, 1] = -a * w**2 * s1, -4 * b * w**2 * s2
-        out[3, :, 0], out[3, :, 1] = -a * w**3 * c1, -8 * b * w**3 * c2
-        return out
+    kernel = staticmethod(figure_eight_path)
 
-    def _heading_reference(self, t: np.ndarray) -> np.ndarray:
-        # The velocity never points along +y for omega > 0 (x' = 0 forces
-        # y' = -2 b omega), nor along -y for omega < 0, so the heading stays
-        # strictly within pi of -sign(omega) pi/2.
-        return np.full(t.shape, -math.copysign(math.pi / 2, self.omega))
+    def kernel_inputs(self) -> tuple[tuple[float, ...], tuple[int, ...]]:
+        """The :data:`FIGURE_EIGHT` block.  The heading reference is ``-sign(omega) pi/2``: the
+        velocity never points along +y for omega > 0 (x' = 0 forces y' = -2 b omega), nor along -y
+        for omega < 0, so the tangent heading stays strictly within pi of it."""
+        a, b, w = self.a, self.b, self.omega
+        return (*self.center, a, b, w, self.depth, -math.copysign(math.pi / 2, w),
+                a * w, 2 * b * w, -a * w**2, -4 * b * w**2, -a * w**3, -8 * b * w**3), ()
 
     @property
     def period(self) -> float:

@@ -17,6 +17,7 @@ from auvsim.core.errors import ConfigError, ConfigTypeError, unknown_name
 from auvsim.guidance.trajectories.base import Trajectory
 from auvsim.guidance.trajectories.line import LineTrajectory
 from auvsim.guidance.trajectories.orbits import CircleTrajectory, FigureEightTrajectory, HelixTrajectory
+from auvsim.guidance.trajectories.sine import SineTrajectory
 from auvsim.guidance.trajectories.waypoints import WaypointTrajectory
 
 __all__ = ["TRAJECTORIES", "trajectory_from_dict"]
@@ -25,7 +26,8 @@ __all__ = ["TRAJECTORIES", "trajectory_from_dict"]
 TRAJECTORIES: dict[str, type[Trajectory]] = {
     cls.kind: cls
     for cls in (
-        CircleTrajectory, HelixTrajectory, FigureEightTrajectory, LineTrajectory, WaypointTrajectory
+        CircleTrajectory, HelixTrajectory, FigureEightTrajectory, LineTrajectory, WaypointTrajectory,
+        SineTrajectory,
     )
 }
 

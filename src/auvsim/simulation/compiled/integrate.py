@@ -24,8 +24,8 @@ offsets of :mod:`~auvsim.simulation.compiled.layout`.
 Numba's disk cache notices edits of this file only.  The kernels compile code
 from other files: the reference path's scalar functions
 (:data:`SHARED_FUNCTIONS`, from :mod:`auvsim.vehicles.model`), the component
-modules of this package (:data:`KERNEL_MODULES`), and the law kernels of the
-controller registry with the dispatch generated from it.  So :data:`DEPENDENCY_STAMP`
+modules of this package (:data:`KERNEL_MODULES`), and the kernels of the
+controller and trajectory registries with the dispatches generated from them.  So :data:`DEPENDENCY_STAMP`
 (a hash of their source) is compiled into the cache and checked on import; a
 mismatch recompiles every function of :data:`CACHED_FUNCTIONS`.
 """
@@ -60,10 +60,11 @@ __all__ = ["advance", "advance_held", "SHARED_FUNCTIONS", "KERNEL_MODULES", "DEP
 SHARED_FUNCTIONS = (coriolis_damping_terms, current_terms)
 #: The modules of this package whose kernels :func:`advance` and :func:`advance_held` compile.
 KERNEL_MODULES = (_layout_module, _paths_module, _control_module, _plant_module)
-#: Hash of their source, of :data:`SHARED_FUNCTIONS`, of the law kernels and of the dispatch generated
-#: from the controller registry, compiled into the cache by :func:`_compiled_stamp`.
+#: Hash of their source, of :data:`SHARED_FUNCTIONS`, of the law and path kernels and of the dispatches
+#: generated from the controller and trajectory registries, compiled into the cache by :func:`_compiled_stamp`.
 DEPENDENCY_STAMP = source_stamp((*SHARED_FUNCTIONS, *KERNEL_MODULES, *_control_module.LAW_KERNEL_FUNCTIONS,
-                                 _control_module.LAW_DISPATCH_SOURCE))
+                                 _control_module.LAW_DISPATCH_SOURCE, *_paths_module.PATH_KERNEL_FUNCTIONS,
+                                 _paths_module.PATH_DISPATCH_SOURCE))
 
 
 # Every helper is inlined into :func:`advance` (inline="always"), which is compiled

@@ -55,7 +55,9 @@ I_TRACKED = 35     # 4 slots: 1 when output x, y, z, psi is tracked
 I_OFF_GAIN_MATRIX = 39  # fb offset of the LQR gain K (n_act x 2 n_act, row major)
 I_OFF_LAW_F = 40   # fb offset of a kernel law's float block p
 I_OFF_LAW_I = 41   # ib offset of its integer block q (after I_SIZE)
-I_SIZE = 42
+I_OFF_PATH_F = 42  # fb offset of a path kernel's float block p
+I_OFF_PATH_I = 43  # ib offset of its integer block q (after I_SIZE)
+I_SIZE = 44
 
 # -- float layout (fb) ----------------------------------------------------------------------
 F_DT = 0           # dt [s]
@@ -71,12 +73,14 @@ F_MBAR = 61        # 9: M_bar (n_act x n_act), row major
 F_K = 70           # 4: M12 M22^-1 (n_act x n_unact), row major
 F_GAIN = 74        # 8 controller gains
 F_TAU_MAX = 82     # 4: actuator limits, actuated order
-F_TRAJ = 86        # 16 trajectory scalars
-F_DIST_OFF = 102   # 4: disturbance offset
-F_CUR = 106        # step, Vc (2), Vc_dot (2) of a constant current
-F_SIZE = 111
+F_DIST_OFF = 86    # 4: disturbance offset
+F_CUR = 90         # step, Vc (2), Vc_dot (2) of a constant current
+F_SIZE = 95
 
-TRAJ_CIRCLE, TRAJ_EIGHT, TRAJ_LINE, TRAJ_WAYPOINTS = 0, 1, 2, 3
+TRAJ_WAYPOINTS = 3
+#: Trajectory kinds from this one on are the paths with a kernel, in the order of
+#: :data:`auvsim.simulation.compiled.paths.PATH_KERNELS`.
+TRAJ_KERNEL = 4
 CTRL_COMPUTED_TORQUE, CTRL_SLIDING_MODE, CTRL_LQR = 0, 1, 3
 #: Controller kinds from this one on are the laws with a kernel, in the order of
 #: :data:`auvsim.simulation.compiled.control.LAW_KERNELS`.

@@ -22,7 +22,6 @@ two paths agree to round-off (at most 6e-14 of a signal's size measured on
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -36,40 +35,13 @@ from auvsim.vehicles.partition import partition
 from auvsim.simulation.scenario import Scenario
 from auvsim.simulation.closed_loop import DIVERGENCE_LIMITS, ClosedLoop, record_indices, reference_only
 from auvsim.vehicles.state import STATE_NAMES
-from auvsim.guidance.trajectories import (
-    SPEED_EPS,
-    CircleTrajectory,
-    FigureEightTrajectory,
-    HelixTrajectory,
-    LineTrajectory,
-    WaypointTrajectory,
-)
+from auvsim.guidance.trajectories import SPEED_EPS, WaypointTrajectory
 from auvsim.simulation.compiled import layout as K
 from auvsim.simulation.compiled.control import LAW_KERNELS
+from auvsim.simulation.compiled.paths import PATH_KERNELS
 
 __all__ = ["Packed", "pack", "pack_plant", "supports", "plant_supports", "CONTROLLER_KINDS",
            "CONTROLLER_MATRICES", "TRAJECTORY_KINDS"]
-
-
-def _circle(tr: CircleTrajectory, dive_rate: float) -> tuple[list[float], list[np.ndarray]]:
-    """Centre, radius [m], rate [rad/s], phase, depth, dive rate [m/s], then the products
-    ``-R w, R w, -R w^2, R w^3, -R w^3`` [m/s^k] and the heading offset [rad]."""
-    R, w = tr.radius, tr.omega
-    return [tr.center[0], tr.center[1], R, w, tr.phase, tr.depth, dive_rate,
-            -R * w, R * w, -R * w**2, R * w**3, -R * w**3, math.copysign(math.pi / 2, w)], []
-
-
-def _figure_eight(tr: FigureEightTrajectory) -> tuple[list[float], list[np.ndarray]]:
-    """Centre, half-widths [m], rate [rad/s], depth, ``2 w``, the derivative products, heading [rad]."""
-    w, a, b = tr.omega, tr.a, tr.b
-    return [tr.center[0], tr.center[1], a, b, w, tr.depth, 2 * w, a * w, 2 * b * w,
-            -a * w**2, -4 * b * w**2, -a * w**3, -8 * b * w**3, -math.copysign(math.pi / 2, w)], []
-
-
-def _line(tr: LineTrajectory) -> tuple[list[float], list[np.ndarray]]:
-    """Start [m], velocity [m/s] and heading [rad]."""
-    velocity = [tr.speed * math.cos(tr.heading), tr.speed * math.sin(tr.heading), tr.dive_rate]
-    return [*tr.start, *velocity, tr.heading], []
 
 
 def _waypoints(tr: WaypointTrajectory) -> tuple[list[float], list[np.ndarray]]:
@@ -82,12 +54,10 @@ def _waypoints(tr: WaypointTrajectory) -> tuple[list[float], list[np.ndarray]]:
                 tr._heading_times, tr._heading_values]
 
 
-#: Registry: built-in trajectory class -> (kernel kind, packer returning fixed scalars and segments).
+#: Registry: built-in trajectory class without a path kernel -> (kernel kind, packer returning fixed
+#: scalars and segments).  A kind whose path is a kernel needs no entry: it is in
+#: :data:`~auvsim.simulation.compiled.paths.PATH_KERNELS`, from the trajectory registry.
 TRAJECTORY_KINDS: dict[type, tuple[int, Callable]] = {
-    CircleTrajectory: (K.TRAJ_CIRCLE, lambda tr: _circle(tr, 0.0)),
-    HelixTrajectory: (K.TRAJ_CIRCLE, lambda tr: _circle(tr, tr.dive_rate)),
-    FigureEightTrajectory: (K.TRAJ_EIGHT, _figure_eight),
-    LineTrajectory: (K.TRAJ_LINE, _line),
     WaypointTrajectory: (K.TRAJ_WAYPOINTS, _waypoints),
 }
 
@@ -141,7 +111,7 @@ def supports(scenario: Scenario) -> str | None:
         return reason
     if type(s.controller) not in CONTROLLER_KINDS and type(s.controller) not in LAW_KERNELS:
         return f"the controller {type(s.controller).__name__} has no compiled implementation"
-    if type(s.trajectory) not in TRAJECTORY_KINDS:
+    if type(s.trajectory) not in TRAJECTORY_KINDS and type(s.trajectory) not in PATH_KERNELS:
         return f"the trajectory {type(s.trajectory).__name__} has no compiled implementation"
     return plant_supports(s)
 
@@ -254,7 +224,6 @@ def pack(scenario: Scenario) -> Packed:
     part = partition(model, s.actuated)
     cfg = s.controller
     law = loop.law
-    traj_kind, traj_packer = TRAJECTORY_KINDS[type(s.trajectory)]
     pos = {d: i for i, d in enumerate(s.actuated)}
     n_act, n_un = len(part.idx1), len(part.idx2)
     nz = loop.n_controller_states
@@ -270,13 +239,21 @@ def pack(scenario: Scenario) -> Packed:
     ib[K.I_NX] = nx
     ib[K.I_NUN] = n_un
     ib[K.I_IDX2:K.I_IDX2 + n_un] = part.idx2
-    ib[K.I_TRAJ] = traj_kind
     ib_tail: list[int] = []
+    tr = s.trajectory
+    if type(tr) in PATH_KERNELS:  # the path's own blocks
+        ib[K.I_TRAJ] = K.TRAJ_KERNEL + PATH_KERNELS.index(type(tr))
+        path_p, path_q = tr.kernel_inputs()
+        ib[K.I_OFF_PATH_F] = _segments(tail, [np.asarray(path_p, dtype=float)])[0]
+        ib[K.I_OFF_PATH_I] = K.I_SIZE + len(ib_tail)
+        ib_tail.extend(int(v) for v in path_q)
+    else:
+        ib[K.I_TRAJ], traj_packer = TRAJECTORY_KINDS[type(tr)]
     if isinstance(law, KernelLaw):  # the law's own blocks; the heading reference when yaw is actuated
         ib[K.I_CTRL] = K.CTRL_KERNEL + LAW_KERNELS.index(type(cfg))
         ib[K.I_HEADING] = "r" in pos
         ib[K.I_OFF_LAW_F] = _segments(tail, [np.asarray(law.p, dtype=float)])[0]
-        ib[K.I_OFF_LAW_I] = K.I_SIZE
+        ib[K.I_OFF_LAW_I] = K.I_SIZE + len(ib_tail)
         ib_tail.extend(law.q)
         gain_names: tuple[str, ...] = ()
     else:
@@ -298,13 +275,11 @@ def pack(scenario: Scenario) -> Packed:
     fb[K.F_K:K.F_K + n_act * n_un] = part.K.ravel()
     fb[K.F_GAIN:K.F_GAIN + len(gain_names)] = [getattr(cfg, g) for g in gain_names]
     fb[K.F_TAU_MAX:K.F_TAU_MAX + n_act] = loop.tau_hi
-    fixed, traj_segments = traj_packer(s.trajectory)
-    fb[K.F_TRAJ:K.F_TRAJ + len(fixed)] = fixed
-
     if type(cfg) in CONTROLLER_MATRICES:
         matrix, slot = CONTROLLER_MATRICES[type(cfg)]
         ib[slot] = _segments(tail, [matrix(loop.law)])[0]
-    if traj_kind == K.TRAJ_WAYPOINTS:
+    if ib[K.I_TRAJ] == K.TRAJ_WAYPOINTS:
+        _, traj_segments = traj_packer(tr)
         breaks, _, _, _, head_t, _ = traj_segments
         offsets = _segments(tail, traj_segments)
         ib[K.I_WP_K], ib[K.I_OFF_WP] = breaks.size - 1, offsets[0]

@@ -1,26 +1,41 @@
-"""The trajectory kernels: the reference pose and its derivatives at one time, compiled.
+"""The references in the compiled engine: the desired pose and its derivatives at one time.
 
 :func:`_reference` writes row ``row`` of the reference array ``R``: ``eta_d``
-[0:4], ``eta_d'`` [4:8], ``eta_d''`` [8:12] and the horizontal jerk [12:14],
-for the circle and helix, the figure eight, the line and the waypoint spline
-(:func:`_waypoints`, a quintic piecewise polynomial evaluated as
-:class:`scipy.interpolate.PPoly` does), and the tangent heading on the 2 pi
-branch of the heading reference, as :mod:`auvsim.guidance.trajectories` computes it.
+[0:4], ``eta_d'`` [4:8], ``eta_d''`` [8:12] and the horizontal jerk [12:14].
+A trajectory kind whose path is a kernel (the circle and helix, the figure
+eight, the line, the sine) is compiled from that kernel, the function the
+reference engine runs, through a dispatch generated from the registry
+:data:`auvsim.guidance.trajectories.TRAJECTORIES`; so is the tangent heading.
+The waypoint spline is still written here a second time (:func:`_waypoints`, a
+quintic piecewise polynomial evaluated as :class:`scipy.interpolate.PPoly`
+does), to become a kernel too.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
+from auvsim.core.kernels import compiled, dispatcher, kernel_closure
+from auvsim.guidance.trajectories import TRAJECTORIES
+from auvsim.guidance.trajectories.base import tangent_heading
 from auvsim.simulation.compiled.layout import (
-    F_STILL, F_TRAJ, I_HEADING, I_HEAD_N, I_OFF_HEAD, I_OFF_WP, I_TRAJ, I_WP_K,
-    TRAJ_CIRCLE, TRAJ_EIGHT, TRAJ_LINE, WP_ORDER,
+    F_STILL, I_HEADING, I_HEAD_N, I_OFF_HEAD, I_OFF_PATH_F, I_OFF_PATH_I, I_OFF_WP, I_TRAJ, I_WP_K,
+    TRAJ_KERNEL, WP_ORDER,
 )
 
 _inline = njit(inline="always")
+
+#: The trajectory classes of :data:`auvsim.guidance.trajectories.TRAJECTORIES` whose path is a kernel,
+#: in registry order: kind ``TRAJ_KERNEL + i`` runs ``PATH_KERNELS[i].kernel``.
+PATH_KERNELS: tuple[type, ...] = tuple(cls for cls in TRAJECTORIES.values() if cls.kernel is not None)
+#: Every kernel the references compile, for the cache's dependency stamp.
+PATH_KERNEL_FUNCTIONS = tuple(kernel_closure([tangent_heading, *(cls.kernel for cls in PATH_KERNELS)]))
+_path_dispatch, PATH_DISPATCH_SOURCE = dispatcher(tuple(compiled(cls.kernel) for cls in PATH_KERNELS),
+                                                  "p, q, t, ref", "path_dispatch", default=0.0)
+_paths = _inline(_path_dispatch)
+_tangent_heading = compiled(tangent_heading)
 
 _TWO_PI = 2.0 * math.pi
 
@@ -105,57 +120,19 @@ def _waypoints(fb, ib, t, R, row):
 
 
 @_inline
-def _set_path(R, row, x, y, z, vx, vy, vz, ax, ay, az, jx, jy):
-    """Row ``row`` of R: position, velocity and acceleration of (x, y, z), horizontal jerk."""
-    R[row, 0], R[row, 1], R[row, 2] = x, y, z
-    R[row, 4], R[row, 5], R[row, 6] = vx, vy, vz
-    R[row, 8], R[row, 9], R[row, 10] = ax, ay, az
-    R[row, 12], R[row, 13] = jx, jy
-
-
-@_inline
 def _reference(fb, ib, t, R, row):
     """Desired pose and derivatives at ``t`` into row ``row`` of R.
 
-    The heading (columns 3, 7, 11) is computed only when the controller tracks it.
+    A path with a kernel (kind ``TRAJ_KERNEL`` on) runs it on its own blocks;
+    the waypoint spline is evaluated here.  The heading (columns 3, 7, 11) is
+    computed only when the controller tracks it, by the kernel
+    :func:`auvsim.guidance.trajectories.base.tangent_heading`.
     """
     kind = ib[I_TRAJ]
-    o = F_TRAJ
-    if kind == TRAJ_CIRCLE:
-        theta = fb[o + 3] * t + fb[o + 4]
-        c = math.cos(theta)
-        s = math.sin(theta)
-        _set_path(R, row, fb[o] + fb[o + 2] * c, fb[o + 1] + fb[o + 2] * s, fb[o + 5] + fb[o + 6] * t,
-                  fb[o + 7] * s, fb[o + 8] * c, fb[o + 6], fb[o + 9] * c, fb[o + 9] * s, 0.0,
-                  fb[o + 10] * s, fb[o + 11] * c)
-        heading = theta + fb[o + 12]
-    elif kind == TRAJ_EIGHT:
-        s1 = math.sin(fb[o + 4] * t)
-        c1 = math.cos(fb[o + 4] * t)
-        s2 = math.sin(fb[o + 6] * t)
-        c2 = math.cos(fb[o + 6] * t)
-        _set_path(R, row, fb[o] + fb[o + 2] * s1, fb[o + 1] + fb[o + 3] * s2, fb[o + 5],
-                  fb[o + 7] * c1, fb[o + 8] * c2, 0.0, fb[o + 9] * s1, fb[o + 10] * s2, 0.0,
-                  fb[o + 11] * c1, fb[o + 12] * c2)
-        heading = fb[o + 13]
-    elif kind == TRAJ_LINE:
-        _set_path(R, row, fb[o] + t * fb[o + 3], fb[o + 1] + t * fb[o + 4], fb[o + 2] + t * fb[o + 5],
-                  fb[o + 3], fb[o + 4], fb[o + 5], 0.0, 0.0, 0.0, 0.0, 0.0)
-        heading = fb[o + 6]
+    if kind >= TRAJ_KERNEL:
+        heading = _paths(kind - TRAJ_KERNEL, fb[ib[I_OFF_PATH_F]:], ib[ib[I_OFF_PATH_I]:], t, R[row])
     else:
         _waypoints(fb, ib, t, R, row)
         heading = _interp(fb, ib[I_OFF_HEAD], ib[I_HEAD_N], t) if ib[I_HEADING] else 0.0
     if ib[I_HEADING]:
-        # the tangent heading on the 2 pi branch of the heading reference, and its derivatives
-        vx, vy, ax, ay = R[row, 4], R[row, 5], R[row, 8], R[row, 9]
-        sq = vx * vx + vy * vy
-        if sq < fb[F_STILL]:
-            R[row, 3] = heading
-            R[row, 7] = 0.0
-            R[row, 11] = 0.0
-        else:
-            raw = math.atan2(vy, vx)
-            R[row, 3] = raw + _TWO_PI * np.rint((heading - raw) / _TWO_PI)
-            d1 = (vx * ay - vy * ax) / sq
-            R[row, 7] = d1
-            R[row, 11] = ((vx * R[row, 13] - vy * R[row, 12]) - d1 * 2.0 * (vx * ax + vy * ay)) / sq
+        _tangent_heading(R[row], heading, fb[F_STILL])
