@@ -42,7 +42,6 @@ from auvsim.simulation.compiled import control as compiled_control
 from auvsim.simulation.compiled import paths as compiled_paths
 from auvsim.simulation.compiled import integrate
 from auvsim.simulation.compiled.control import LAW_KERNELS
-from auvsim.simulation.compiled.pack import CONTROLLER_KINDS
 from auvsim.vehicles.model import coriolis_damping_terms, current_terms
 from auvsim.guidance.trajectories import TRAJECTORIES, CircleTrajectory
 
@@ -64,7 +63,7 @@ def base(**changes):
 
 
 # -- agreement -----------------------------------------------------------------------------
-COMPILED_CONTROLLERS = [cls.name for cls in (*CONTROLLER_KINDS, *LAW_KERNELS)]
+COMPILED_CONTROLLERS = [cls.name for cls in LAW_KERNELS]
 
 
 def _steering(s):

@@ -20,7 +20,12 @@ from auvsim.control.autopilot import heading_autopilot_law
 from auvsim.control.pid import pid_law
 from auvsim.control.tracking import tracking_errors
 from auvsim.core.kernels import block_layout, compiled, dispatcher, is_kernel, kernel, kernel_closure
+from auvsim.guidance.trajectories import (
+    SPEED_EPS, CircleTrajectory, FigureEightTrajectory, HelixTrajectory, LineTrajectory, SineTrajectory,
+)
+from auvsim.guidance.trajectories.base import tangent_heading
 from auvsim.simulation.compiled.control import LAW_DISPATCH_SOURCE, LAW_KERNELS
+from auvsim.simulation.compiled.paths import PATH_KERNELS
 from auvsim import load_vehicle, partition
 
 
@@ -99,3 +104,29 @@ def test_compiled_twin_computes_what_the_python_kernel_computes(x, ref, which, l
     python, numba = outputs
     assert np.all(np.isfinite(python))
     np.testing.assert_allclose(numba, python, rtol=1e-13, atol=1e-13 * max(1.0, np.max(np.abs(python))))
+
+
+_PATHS = [
+    CircleTrajectory(center=(3, -2), radius=7.5, omega=0.08, phase=0.4, depth=2.0),
+    HelixTrajectory(radius=5, omega=-0.1, dive_rate=0.03),
+    FigureEightTrajectory(a=12, b=4, omega=0.04),
+    LineTrajectory(start=(1, 2, 3), heading=2.0, speed=0.7, dive_rate=0.01),
+    LineTrajectory(heading=-1.0, speed=0.0, dive_rate=0.05),  # standing still: the heading of the field
+    SineTrajectory(heading=2.5, speed=0.8, amplitude=4.0, wavelength=30.0),
+]
+
+
+@settings(max_examples=30, deadline=None)
+@given(t=st.floats(-500.0, 500.0), which=st.sampled_from(range(len(_PATHS))))
+def test_a_path_kernel_on_a_time_grid_equals_its_compiled_twin_at_one_time(t, which):
+    """Trajectory.evaluate runs the kernel on NumPy arrays (one call for a whole grid); the compiled
+    engine runs its twin on scalars.  Both give the same row, to the ulps of NumPy's SIMD sin and cos."""
+    tr = _PATHS[which]
+    assert type(tr) in PATH_KERNELS
+    eta, eta_dot, eta_ddot = tr.evaluate(np.array([t - 1.0, t]))
+    p, q = tr.kernel_inputs()
+    row = np.zeros(14)
+    heading = compiled(type(tr).kernel)(np.array(p), np.array(q, dtype=np.int64), t, row)
+    compiled(tangent_heading)(row, heading, SPEED_EPS**2)
+    np.testing.assert_allclose(np.concatenate([eta[1], eta_dot[1], eta_ddot[1]]), row[:12], rtol=1e-13,
+                               atol=1e-13 * max(1.0, np.max(np.abs(row))))

@@ -5,29 +5,34 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numpy as np
-
 from auvsim.core.config import as_float
-from auvsim.control.base import MAX_GAIN, ControlContext, ControlLaw, ControllerConfig, tracked_outputs
-from auvsim.control.tracking import body_accelerations, model_force, output_errors
+from auvsim.core.kernels import block_layout, kernel
+from auvsim.control.base import MAX_GAIN, ControlContext, ControllerConfig, LawInputs, tracked_outputs
+from auvsim.control.tracking import (
+    MODEL, OUTPUTS, model_force_kernel, pack_model, realised_accelerations, tracking_errors,
+)
 
-__all__ = ["ComputedTorque"]
+__all__ = ["ComputedTorque", "computed_torque_law", "PARAMS"]
 
 
-class _ComputedTorqueLaw(ControlLaw):
-    def __init__(self, cfg: "ComputedTorque", ctx: ControlContext) -> None:
-        self.kp, self.kd = cfg.kp, cfg.kd
-        self.out = tracked_outputs(ctx.actuated, cfg.name)
-        self.partition = ctx.partition
-        self.n = len(ctx.actuated)
-        self.z_dot = np.zeros(0)
+#: Float block of :func:`computed_torque_law`: kp, kd, then the model (:data:`~auvsim.control.tracking.MODEL`).
+PARAMS = block_layout(gains=2, model=MODEL["size"])
+_M = PARAMS["model"]
+_TRACKED = OUTPUTS["tracked"]
 
-    def __call__(self, t, eta, nu, ref, z):
-        eta, nu = eta.tolist(), nu.tolist()
-        kp, kd = self.kp, self.kd
-        y_ddot = {row: ydd - kd * de - kp * e for row, e, de, ydd in output_errors(self.out, eta, nu, ref)}
-        a = body_accelerations(self.out, eta, nu, y_ddot, self.n)
-        return model_force(self.partition, a, nu), self.z_dot
+
+@kernel
+def computed_torque_law(p, q, t, x, ref, tau, z_dot, w):
+    """Computed torque: output accelerations ``y_d'' - kd e' - kp e`` (``w[8:12]``), realised as body
+    accelerations (``w[12:16]``) through the model's force of Eq. (18)."""
+    tracking_errors(q, x, ref, w)
+    kp = p[0]
+    kd = p[1]
+    for row in range(4):
+        if q[_TRACKED + row]:
+            w[8 + row] = ref[8 + row] - kd * w[4 + row] - kp * w[row]
+    realised_accelerations(q, x, w, 8, 12)
+    model_force_kernel(p, _M, q, x[4], x[5], x[6], x[7], w, 12, tau)
 
 
 @dataclass(frozen=True)
@@ -58,5 +63,9 @@ class ComputedTorque(ControllerConfig):
         object.__setattr__(self, "kp", as_float(self.kp, "controller.kp", positive=True, max_abs=MAX_GAIN))
         object.__setattr__(self, "kd", as_float(self.kd, "controller.kd", positive=True, max_abs=MAX_GAIN))
 
-    def build(self, ctx: ControlContext) -> ControlLaw:
-        return _ComputedTorqueLaw(self, ctx)
+    kernel = staticmethod(computed_torque_law)
+
+    def kernel_inputs(self, ctx: ControlContext) -> LawInputs:
+        """The gains and the model (:data:`PARAMS`), the tracked outputs and DOF indices; no state."""
+        floats, ints = pack_model(ctx.partition, tracked_outputs(ctx.actuated, self.name))
+        return LawInputs((self.kp, self.kd, *floats), tuple(ints), 0)

@@ -64,14 +64,17 @@ import numpy as np
 
 from auvsim.core.config import as_float
 from auvsim.core.errors import ConfigError
+from auvsim.core.kernels import block_layout, kernel
 from auvsim.vehicles.linearize import Linearization, linearize, trim
 from auvsim.vehicles.partition import normalize_actuated
 from auvsim.vehicles.state import DOF, DOF_INDEX, ETA, NU
 from auvsim.vehicles.parameters import Vehicle, load_vehicle
-from auvsim.control.base import MAX_GAIN, ControlContext, ControlLaw, ControllerConfig, TrackedOutputs, tracked_outputs
-from auvsim.control.tracking import body_accelerations, model_force
+from auvsim.control.base import (
+    MAX_GAIN, ControlContext, ControllerConfig, KernelLaw, LawInputs, tracked_outputs,
+)
+from auvsim.control.tracking import MODEL, OUTPUTS, model_force_kernel, pack_model, tracking_errors
 
-__all__ = ["LQR", "LQRDesign", "lqr_design", "trim_velocity"]
+__all__ = ["LQR", "LQRDesign", "lqr_design", "trim_velocity", "lqr_law", "PARAMS"]
 
 _TWO_PI = 2.0 * math.pi
 #: Name of the output error and velocity error of each actuated DOF, for :attr:`LQRDesign.state_names`.
@@ -223,49 +226,64 @@ def lqr_design(vehicle: Vehicle | str, actuated, trajectory=None, config: "LQR |
     )
 
 
-def _error_state(out: TrackedOutputs, acts: tuple[str, ...], eta, nu, d, dd):
-    """``([e; eps], nu_ref)``: the error state in the design's order and the reference body velocity.
+#: Float block of :func:`lqr_law`: the model (:data:`~auvsim.control.tracking.MODEL`), then the gain
+#: matrix ``K`` (n_act x 2 n_act, row major, room for 3 x 6).
+PARAMS = block_layout(model=MODEL["size"], gain=18)
+_G = PARAMS["gain"]
+_TRACKED, _COLUMN, _NACT = OUTPUTS["tracked"], OUTPUTS["column"], OUTPUTS["n_act"]
 
-    ``nu_ref`` has the reference velocity on the actuated DOF and the measured
-    one elsewhere.
+
+@kernel
+def lqr_law(p, q, t, x, ref, tau, z_dot, w):
+    """LQR: ``tau_a = tau_ff - K [e; eps]``.
+
+    ``w[8:8 + 2 n]`` the error state in the design's order (position errors,
+    x-y in the body frame, then velocity errors against the reference velocity
+    in the body frame), ``w[14:14 + n]`` the reference body accelerations
+    (the frame turning at the measured yaw rate), ``w[20:24]`` the velocity
+    ``nu_ref`` of the feedforward: the reference's on the tracked DOF, the
+    measured one elsewhere.  The feedforward is the model's force of Eq. (18)
+    at ``nu_ref``.
     """
-    nu_ref = list(nu)
-    e = {}
-    if out.horizontal:
-        c, s = math.cos(eta[3]), math.sin(eta[3])
-        ex, ey = eta[0] - d[0], eta[1] - d[1]
-        e["u"], e["v"] = c * ex + s * ey, -s * ex + c * ey
-        nu_ref[0], nu_ref[1] = c * dd[0] + s * dd[1], -s * dd[0] + c * dd[1]
-    if out.depth:
-        e["w"] = eta[2] - d[2]
-        nu_ref[2] = dd[2]
-    if out.heading:
-        e["r"] = (eta[3] - d[3] + math.pi) % _TWO_PI - math.pi
-        nu_ref[3] = dd[3]
-    x = [e[a] for a in acts] + [nu[DOF_INDEX[a]] - nu_ref[DOF_INDEX[a]] for a in acts]
-    return x, nu_ref
-
-
-class _LQRLaw(ControlLaw):
-    def __init__(self, cfg: "LQR", ctx: ControlContext) -> None:
-        self.design = lqr_design(ctx.vehicle, ctx.actuated, ctx.trajectory, cfg)
-        self.out = tracked_outputs(ctx.actuated, cfg.name)
-        self.partition = ctx.partition
-        self.acts = ctx.actuated
-        self.n = len(ctx.actuated)
-        self.K_rows = tuple(map(tuple, self.design.K.tolist()))
-        self.z_dot = np.zeros(0)
-
-    def __call__(self, t, eta, nu, ref, z):
-        eta, nu = eta.tolist(), nu.tolist()
-        d, dd, ddd = ref.eta.tolist(), ref.eta_dot.tolist(), ref.eta_ddot.tolist()
-        x, nu_ref = _error_state(self.out, self.acts, eta, nu, d, dd)
-        # body_accelerations turns the frame at the measured yaw rate, applied to the reference velocity
-        a_ref = body_accelerations(self.out, eta, nu_ref[:3] + [nu[3]], dict(enumerate(ddd)), self.n)
-        tau = model_force(self.partition, a_ref, nu_ref)
-        for i, Ki in enumerate(self.K_rows):
-            tau[i] -= sum(k * xi for k, xi in zip(Ki, x))
-        return tau, self.z_dot
+    tracking_errors(q, x, ref, w)
+    nact = q[_NACT]
+    w[20] = x[4]
+    w[21] = x[5]
+    w[22] = x[6]
+    w[23] = x[7]
+    if q[_TRACKED]:
+        c = math.cos(x[3])
+        s = math.sin(x[3])
+        iu = q[_COLUMN]
+        iv = q[_COLUMN + 1]
+        ex = w[0]
+        ey = w[1]
+        dx = ref[4]
+        dy = ref[5]
+        w[8 + iu] = c * ex + s * ey
+        w[8 + iv] = -s * ex + c * ey
+        w[20] = c * dx + s * dy
+        w[21] = -s * dx + c * dy
+        w[8 + nact + iu] = x[4] - w[20]
+        w[8 + nact + iv] = x[5] - w[21]
+        px = ref[8]
+        py = ref[9]
+        w[14 + iu] = c * px + s * py + x[7] * w[21]
+        w[14 + iv] = -s * px + c * py - x[7] * w[20]
+    for row in range(2, 4):  # depth (w) and heading (r): the output is the integral of the velocity
+        if q[_TRACKED + row]:
+            col = q[_COLUMN + row]
+            w[20 + row] = ref[4 + row]
+            w[8 + col] = w[row]
+            w[8 + nact + col] = x[4 + row] - w[20 + row]
+            w[14 + col] = ref[8 + row]
+    model_force_kernel(p, 0, q, w[20], w[21], w[22], w[23], w, 14, tau)
+    nx = 2 * nact
+    for i in range(nact):  # a sum from 0 in order, as Python's sum of floats
+        acc = 0.0
+        for jj in range(nx):
+            acc = acc + p[_G + i * nx + jj] * w[8 + jj]
+        tau[i] = tau[i] - acc
 
 
 @dataclass(frozen=True)
@@ -309,5 +327,20 @@ class LQR(ControllerConfig):
                              **({"nonneg": True} if key in ("q_velocity", "q_yaw_rate") else {"positive": True}))
             object.__setattr__(self, key, value)
 
-    def build(self, ctx: ControlContext) -> ControlLaw:
-        return _LQRLaw(self, ctx)
+    kernel = staticmethod(lqr_law)
+
+    def kernel_inputs(self, ctx: ControlContext) -> LawInputs:
+        """The model and the gain matrix of the design about the context's trajectory (:data:`PARAMS`)."""
+        return self._inputs(ctx, lqr_design(ctx.vehicle, ctx.actuated, ctx.trajectory, self))
+
+    def _inputs(self, ctx: ControlContext, design: "LQRDesign") -> LawInputs:
+        floats, ints = pack_model(ctx.partition, tracked_outputs(ctx.actuated, self.name))
+        gain = design.K.ravel().tolist()
+        return LawInputs((*floats, *gain, *[0.0] * (18 - len(gain))), tuple(ints), 0)
+
+    def build(self, ctx: ControlContext) -> KernelLaw:
+        """The law of :func:`lqr_law`, carrying its design as ``law.design``."""
+        design = lqr_design(ctx.vehicle, ctx.actuated, ctx.trajectory, self)
+        law = KernelLaw(lqr_law, self._inputs(ctx, design), len(ctx.actuated), self.name)
+        law.design = design
+        return law

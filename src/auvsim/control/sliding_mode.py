@@ -5,32 +5,42 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numpy as np
-
 from auvsim.core.config import as_float
-from auvsim.control.base import MAX_GAIN, ControlContext, ControlLaw, ControllerConfig, tracked_outputs
-from auvsim.control.tracking import body_accelerations, model_force, output_errors
+from auvsim.core.kernels import block_layout, kernel
+from auvsim.control.base import MAX_GAIN, ControlContext, ControllerConfig, LawInputs, tracked_outputs
+from auvsim.control.tracking import (
+    MODEL, OUTPUTS, model_force_kernel, pack_model, realised_accelerations, tracking_errors,
+)
 
-__all__ = ["SlidingMode"]
+__all__ = ["SlidingMode", "sliding_mode_law", "PARAMS"]
 
 
-class _SlidingModeLaw(ControlLaw):
-    def __init__(self, cfg: "SlidingMode", ctx: ControlContext) -> None:
-        self.cfg = cfg
-        self.out = tracked_outputs(ctx.actuated, cfg.name)
-        self.partition = ctx.partition
-        self.n = len(ctx.actuated)
-        self.z_dot = np.zeros(0)
+#: Float block of :func:`sliding_mode_law`: lam, k, phi, eta, then the model
+#: (:data:`~auvsim.control.tracking.MODEL`).
+PARAMS = block_layout(gains=4, model=MODEL["size"])
+_M = PARAMS["model"]
+_TRACKED = OUTPUTS["tracked"]
 
-    def __call__(self, t, eta, nu, ref, z):
-        lam, k, phi, eta_gain = self.cfg.lam, self.cfg.k, self.cfg.phi, self.cfg.eta
-        eta, nu = eta.tolist(), nu.tolist()
-        y_ddot = {}
-        for row, e, de, ydd in output_errors(self.out, eta, nu, ref):
-            s = de + lam * e
-            y_ddot[row] = ydd - lam * de - eta_gain * s - k * min(1.0, max(-1.0, s / phi))
-        a = body_accelerations(self.out, eta, nu, y_ddot, self.n)
-        return model_force(self.partition, a, nu), self.z_dot
+
+@kernel
+def sliding_mode_law(p, q, t, x, ref, tau, z_dot, w):
+    """Sliding mode: ``s = e' + lam e``, output accelerations ``y_d'' - lam e' - eta s - k sat(s / phi)``
+    (``w[8:12]``), realised as body accelerations (``w[12:16]``) through the model's force of Eq. (18)."""
+    tracking_errors(q, x, ref, w)
+    lam = p[0]
+    k = p[1]
+    phi = p[2]
+    eta = p[3]
+    for row in range(4):
+        if q[_TRACKED + row]:
+            e = w[row]
+            de = w[4 + row]
+            sv = de + lam * e
+            ratio = sv / phi
+            m = ratio if ratio > -1.0 else -1.0
+            w[8 + row] = ref[8 + row] - lam * de - eta * sv - k * (m if m < 1.0 else 1.0)
+    realised_accelerations(q, x, w, 8, 12)
+    model_force_kernel(p, _M, q, x[4], x[5], x[6], x[7], w, 12, tau)
 
 
 @dataclass(frozen=True)
@@ -69,5 +79,9 @@ class SlidingMode(ControllerConfig):
             object.__setattr__(self, key, value)
         object.__setattr__(self, "eta", as_float(self.eta, "controller.eta", nonneg=True, max_abs=MAX_GAIN))
 
-    def build(self, ctx: ControlContext) -> ControlLaw:
-        return _SlidingModeLaw(self, ctx)
+    kernel = staticmethod(sliding_mode_law)
+
+    def kernel_inputs(self, ctx: ControlContext) -> LawInputs:
+        """The gains and the model (:data:`PARAMS`), the tracked outputs and DOF indices; no state."""
+        floats, ints = pack_model(ctx.partition, tracked_outputs(ctx.actuated, self.name))
+        return LawInputs((self.lam, self.k, self.phi, self.eta, *floats), tuple(ints), 0)

@@ -18,8 +18,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from collections import namedtuple
+
 from auvsim.core.config import as_array
 from auvsim.core.errors import SingularMatrixError
+from auvsim.core.kernels import kernel
 from auvsim.vehicles.parameters import Vehicle, as_vehicle
 
 __all__ = [
@@ -147,6 +150,21 @@ def coriolis_damping_forces(v: Vehicle, nu) -> np.ndarray:
     return np.array(coriolis_damping_terms(as_vehicle(v), u, vv, w, r))
 
 
+#: The vehicle parameters that :func:`coriolis_damping_terms` reads, in the order of a packed block.
+MODEL_KEYS = ("m", "xg", "yg", "X_udot", "X_wdot", "Y_vdot", "Y_rdot", "X_u", "X_uu",
+              "Y_v", "Y_vv", "Z_0", "Z_w", "Z_ww", "N_r", "N_rr")
+#: Those parameters as a named tuple, which the kernels pass where the reference engine passes a Vehicle.
+ModelParams = namedtuple("ModelParams", MODEL_KEYS)
+
+
+@kernel
+def model_params(p, o):
+    """The :data:`MODEL_KEYS` packed at ``p[o:o + 16]`` as a :data:`ModelParams`."""
+    return ModelParams(p[o], p[o + 1], p[o + 2], p[o + 3], p[o + 4], p[o + 5], p[o + 6], p[o + 7],
+                       p[o + 8], p[o + 9], p[o + 10], p[o + 11], p[o + 12], p[o + 13], p[o + 14], p[o + 15])
+
+
+@kernel
 def coriolis_damping_terms(v: Vehicle, u: float, vv: float, w: float, r: float) -> tuple[float, ...]:
     """``(C(nu) + D(nu)) nu`` as a tuple of Python floats (the simulator's hot path).
 
@@ -201,6 +219,7 @@ def current_in_body(psi: float, r: float, Vc, Vc_dot=(0.0, 0.0)) -> tuple[np.nda
     return np.array([uc, vc, 0.0, 0.0]), np.array([duc, dvc, 0.0, 0.0])
 
 
+@kernel
 def current_terms(c: float, s: float, r: float, Vc_x: float, Vc_y: float, Vc_dot_x: float,
                   Vc_dot_y: float) -> tuple[float, float, float, float]:
     """``(u_c, v_c, u_c', v_c')`` of :func:`current_in_body` from ``c, s = cos psi, sin psi`` (scalars, the hot path).

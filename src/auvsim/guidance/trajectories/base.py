@@ -57,24 +57,26 @@ def tangent_heading(ref, reference, still):
     ``psi_d = atan2(y_d', x_d')`` on the 2 pi branch nearest ``reference``
     (a continuous heading within pi of it), ``psi_d'`` and ``psi_d''`` from
     the path's derivatives; ``reference`` and zero rates where the squared
-    horizontal speed is below ``still`` [m^2/s^2].  The arithmetic of
-    :func:`_tangent_heading`.
+    horizontal speed is below ``still`` [m^2/s^2].
+
+    Written without a branch, so that it runs on scalars (both engines' loops)
+    and on arrays (a whole time grid at once in :meth:`Trajectory.evaluate`):
+    the still case is selected by multiplying with 0 or 1, which is exact for
+    finite values, and the denominator is kept at least ``still``.
     """
     vx = ref[4]
     vy = ref[5]
     ax = ref[8]
     ay = ref[9]
     sq = vx * vx + vy * vy
-    if sq < still:
-        ref[3] = reference
-        ref[7] = 0.0
-        ref[11] = 0.0
-    else:
-        raw = math.atan2(vy, vx)
-        ref[3] = raw + _TWO_PI * np.rint((reference - raw) / _TWO_PI)
-        d1 = (vx * ay - vy * ax) / sq
-        ref[7] = d1
-        ref[11] = ((vx * ref[13] - vy * ref[12]) - d1 * 2.0 * (vx * ax + vy * ay)) / sq
+    moving = 1.0 * (sq >= still)
+    den = np.maximum(sq, still)
+    raw = np.arctan2(vy, vx)
+    d1 = (vx * ay - vy * ax) / den
+    d2 = ((vx * ref[13] - vy * ref[12]) - d1 * 2.0 * (vx * ax + vy * ay)) / den
+    ref[3] = moving * (raw + _TWO_PI * np.rint((reference - raw) / _TWO_PI)) + (1.0 - moving) * reference
+    ref[7] = moving * d1
+    ref[11] = moving * d2
 
 
 def _tangent_heading(
@@ -199,15 +201,21 @@ class Trajectory:
         return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
 
     def _kernel_rows(self, t: np.ndarray) -> np.ndarray:
-        """Reference rows (:data:`REFERENCE`) at the times ``t`` from the kind's kernel, run in Python."""
+        """Reference rows (:data:`REFERENCE`) at the times ``t`` from the kind's kernel, run in Python.
+
+        The kernel is called once, on the whole array ``t``: a path kernel is
+        arithmetic without branches, so each entry of the row becomes an array
+        over ``t`` (or a constant).
+        """
         path = type(self).kernel
         p, q = self.kernel_inputs()
+        row: list = [0.0] * REFERENCE["size"]
+        with np.errstate(all="ignore"):  # the still case divides by `still`, then multiplies by 0
+            heading = path(p, q, t, row)
+            tangent_heading(row, np.broadcast_to(heading, t.shape), _STILL)
         out = np.empty((t.size, REFERENCE["size"]))
-        row = [0.0] * REFERENCE["size"]
-        for k, tk in enumerate(t.tolist()):
-            heading = path(p, q, tk, row)
-            tangent_heading(row, heading, _STILL)
-            out[k] = row
+        for j, column in enumerate(row):
+            out[:, j] = column
         return out
 
     @property

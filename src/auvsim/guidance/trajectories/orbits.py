@@ -11,6 +11,8 @@ import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+import numpy as np
+
 from auvsim.core.kernels import block_layout, kernel
 from auvsim.guidance.trajectories.base import Trajectory
 
@@ -39,8 +41,8 @@ _EC, _EA, _EB, _EW, _ED, _EH, _EV, _EAC, _EJ = (FIGURE_EIGHT[k] for k in (
 def circle_path(p, q, t, ref):
     """The circle (or helix) at ``t`` into the reference row; returns the polar angle plus the offset."""
     theta = p[_CW] * t + p[_CP]
-    c = math.cos(theta)
-    s = math.sin(theta)
+    c = np.cos(theta)
+    s = np.sin(theta)
     ref[0] = p[_CC] + p[_CR] * c
     ref[1] = p[_CC + 1] + p[_CR] * s
     ref[2] = p[_CD] + p[_CZ] * t
@@ -59,10 +61,10 @@ def circle_path(p, q, t, ref):
 def figure_eight_path(p, q, t, ref):
     """The figure eight at ``t`` into the reference row; returns its constant heading reference."""
     w = p[_EW]
-    s1 = math.sin(w * t)
-    c1 = math.cos(w * t)
-    s2 = math.sin(2.0 * w * t)
-    c2 = math.cos(2.0 * w * t)
+    s1 = np.sin(w * t)
+    c1 = np.cos(w * t)
+    s2 = np.sin(2.0 * w * t)
+    c2 = np.cos(2.0 * w * t)
     ref[0] = p[_EC] + p[_EA] * s1
     ref[1] = p[_EC + 1] + p[_EB] * s2
     ref[2] = p[_ED]

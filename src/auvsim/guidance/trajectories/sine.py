@@ -9,6 +9,8 @@ import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+import numpy as np
+
 from auvsim.core.kernels import block_layout, kernel
 from auvsim.guidance.trajectories.base import Trajectory
 
@@ -36,8 +38,8 @@ def sine_path(p, q, t, ref):
     u = p[_U]
     a = p[_A]
     k = p[_K]
-    sn = math.sin(k * t)
-    cs = math.cos(k * t)
+    sn = np.sin(k * t)
+    cs = np.cos(k * t)
     along = u * t
     lat = a * sn
     lat1 = a * k * cs

@@ -45,7 +45,7 @@ from auvsim.simulation.compiled import paths as _paths_module
 from auvsim.simulation.compiled import plant as _plant_module
 from auvsim.simulation.compiled.control import _control
 from auvsim.simulation.compiled.layout import (
-    F_DT, F_DT6, F_H2, F_LIMIT, F_MODEL, F_PERIOD, F_PLANT, I_EVERY, I_HOLD, I_IDX1, I_N, I_NACT, I_NX,
+    F_DT, F_DT6, F_H2, F_LIMIT, F_PERIOD, F_PLANT, I_EVERY, I_HOLD, I_IDX1, I_N, I_NACT, I_NX,
     I_SAMPLED, NX_MAX,
 )
 from auvsim.simulation.compiled.paths import _reference
@@ -171,7 +171,6 @@ def advance(fb, ib, X, hold, n0, n1, out_t, out_eta, out_nu, out_tau, k):
     nact = ib[I_NACT]
     dt, h2, dt6, period = fb[F_DT], fb[F_H2], fb[F_DT6], fb[F_PERIOD]
     plant = _vehicle(fb, F_PLANT)
-    model = _vehicle(fb, F_MODEL)
     S = _scratch(5, NX_MAX)   # rows 0-3: k1..k4, row 4: the stage state
     R = _scratch(3, 14)       # reference at t, t + dt/2, t + dt
     U = _scratch(2, 8)        # row 0: stage-1 (or held) force and z_dot, row 1: stages 2-4
@@ -215,7 +214,7 @@ def advance(fb, ib, X, hold, n0, n1, out_t, out_eta, out_nu, out_tau, k):
             u = 0 if sampled or st == 0 else 1
             if hold_step or not sampled:
                 if st == 0 or not sampled:
-                    _control(fb, ib, model, ts, S, R, j, c, s, U, u, W)
+                    _control(fb, ib, ts, S, R, j, U, u, W)
             if st == 0:
                 if n == next_rec or n == N:
                     if n == next_rec:

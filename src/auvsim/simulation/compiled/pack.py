@@ -27,11 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auvsim.control import LQR, ComputedTorque, KernelLaw, SlidingMode, tracked_outputs
 from auvsim.environment.currents import CURRENTS
 from auvsim.environment.disturbances import DISTURBANCES
 from auvsim.core.errors import ConfigError
-from auvsim.vehicles.partition import partition
 from auvsim.simulation.scenario import Scenario
 from auvsim.simulation.closed_loop import DIVERGENCE_LIMITS, ClosedLoop, record_indices, reference_only
 from auvsim.vehicles.state import STATE_NAMES
@@ -40,8 +38,7 @@ from auvsim.simulation.compiled import layout as K
 from auvsim.simulation.compiled.control import LAW_KERNELS
 from auvsim.simulation.compiled.paths import PATH_KERNELS
 
-__all__ = ["Packed", "pack", "pack_plant", "supports", "plant_supports", "CONTROLLER_KINDS",
-           "CONTROLLER_MATRICES", "TRAJECTORY_KINDS"]
+__all__ = ["Packed", "pack", "pack_plant", "supports", "plant_supports", "TRAJECTORY_KINDS"]
 
 
 def _waypoints(tr: WaypointTrajectory) -> tuple[list[float], list[np.ndarray]]:
@@ -59,21 +56,6 @@ def _waypoints(tr: WaypointTrajectory) -> tuple[list[float], list[np.ndarray]]:
 #: :data:`~auvsim.simulation.compiled.paths.PATH_KERNELS`, from the trajectory registry.
 TRAJECTORY_KINDS: dict[type, tuple[int, Callable]] = {
     WaypointTrajectory: (K.TRAJ_WAYPOINTS, _waypoints),
-}
-
-#: Registry: built-in controller class without a law kernel -> (kernel kind, gain names in packed order).
-#: A controller whose configuration has a kernel needs no entry: it is in
-#: :data:`~auvsim.simulation.compiled.control.LAW_KERNELS`, from the controller registry.
-CONTROLLER_KINDS: dict[type, tuple[int, tuple[str, ...]]] = {
-    ComputedTorque: (K.CTRL_COMPUTED_TORQUE, ("kp", "kd")),
-    SlidingMode: (K.CTRL_SLIDING_MODE, ("lam", "k", "phi", "eta")),
-    LQR: (K.CTRL_LQR, ()),
-}
-
-#: Registry: controller class -> the matrix its kernel law reads, taken from the built law
-#: (the law's own numbers, not a second design), and the ``ib`` slot of its offset.
-CONTROLLER_MATRICES: dict[type, tuple[Callable, int]] = {
-    LQR: (lambda law: law.design.K, K.I_OFF_GAIN_MATRIX),
 }
 
 _BUILT_IN = {
@@ -109,7 +91,7 @@ def supports(scenario: Scenario) -> str | None:
     reason = reference_only(s)
     if reason is not None:
         return reason
-    if type(s.controller) not in CONTROLLER_KINDS and type(s.controller) not in LAW_KERNELS:
+    if type(s.controller) not in LAW_KERNELS:
         return f"the controller {type(s.controller).__name__} has no compiled implementation"
     if type(s.trajectory) not in TRAJECTORY_KINDS and type(s.trajectory) not in PATH_KERNELS:
         return f"the trajectory {type(s.trajectory).__name__} has no compiled implementation"
@@ -220,12 +202,8 @@ def pack(scenario: Scenario) -> Packed:
     """
     s = scenario
     loop = ClosedLoop.from_scenario(s)
-    model = s.model_vehicle()
-    part = partition(model, s.actuated)
     cfg = s.controller
     law = loop.law
-    pos = {d: i for i, d in enumerate(s.actuated)}
-    n_act, n_un = len(part.idx1), len(part.idx2)
     nz = loop.n_controller_states
     nx = 8 + nz
     sampled = s.control == "sampled"
@@ -237,8 +215,6 @@ def pack(scenario: Scenario) -> Packed:
     ib[K.I_SAMPLED] = sampled
     ib[K.I_HOLD] = int(round(s.control_period / s.dt)) if sampled else 1
     ib[K.I_NX] = nx
-    ib[K.I_NUN] = n_un
-    ib[K.I_IDX2:K.I_IDX2 + n_un] = part.idx2
     ib_tail: list[int] = []
     tr = s.trajectory
     if type(tr) in PATH_KERNELS:  # the path's own blocks
@@ -249,35 +225,19 @@ def pack(scenario: Scenario) -> Packed:
         ib_tail.extend(int(v) for v in path_q)
     else:
         ib[K.I_TRAJ], traj_packer = TRAJECTORY_KINDS[type(tr)]
-    if isinstance(law, KernelLaw):  # the law's own blocks; the heading reference when yaw is actuated
-        ib[K.I_CTRL] = K.CTRL_KERNEL + LAW_KERNELS.index(type(cfg))
-        ib[K.I_HEADING] = "r" in pos
-        ib[K.I_OFF_LAW_F] = _segments(tail, [np.asarray(law.p, dtype=float)])[0]
-        ib[K.I_OFF_LAW_I] = K.I_SIZE + len(ib_tail)
-        ib_tail.extend(law.q)
-        gain_names: tuple[str, ...] = ()
-    else:
-        ctrl_kind, gain_names = CONTROLLER_KINDS[type(cfg)]
-        out = tracked_outputs(s.actuated, cfg.name)
-        ib[K.I_CTRL] = ctrl_kind
-        ib[K.I_HORIZ], ib[K.I_DEPTH], ib[K.I_HEADING] = out.horizontal, out.depth, out.heading
-        ib[K.I_TRACKED:K.I_TRACKED + 4] = [out.horizontal, out.horizontal, out.depth, out.heading]
-    for slot, dof in ((K.I_IU, "u"), (K.I_IV, "v"), (K.I_IW, "w"), (K.I_IR, "r")):
-        ib[slot] = pos.get(dof, -1)
+    # the law's own blocks; the reference's heading when yaw is actuated
+    ib[K.I_CTRL] = LAW_KERNELS.index(type(cfg))
+    ib[K.I_HEADING] = "r" in s.actuated
+    ib[K.I_OFF_LAW_F] = _segments(tail, [np.asarray(law.p, dtype=float)])[0]
+    ib[K.I_OFF_LAW_I] = K.I_SIZE + len(ib_tail)
+    ib_tail.extend(law.q)
     ib[K.I_SAT] = loop.saturates
 
     fb[K.F_DT], fb[K.F_H2], fb[K.F_DT6] = s.dt, 0.5 * s.dt, s.dt / 6.0
     fb[K.F_PERIOD] = s.control_period if sampled else s.dt
     fb[K.F_STILL] = SPEED_EPS * SPEED_EPS
     fb[K.F_LIMIT:K.F_LIMIT + 8] = [DIVERGENCE_LIMITS[n] for n in STATE_NAMES]
-    fb[K.F_MODEL:K.F_MODEL + 16] = [getattr(model, k) for k in K.VEHICLE_KEYS]
-    fb[K.F_MBAR:K.F_MBAR + n_act * n_act] = part.M_bar.ravel()
-    fb[K.F_K:K.F_K + n_act * n_un] = part.K.ravel()
-    fb[K.F_GAIN:K.F_GAIN + len(gain_names)] = [getattr(cfg, g) for g in gain_names]
-    fb[K.F_TAU_MAX:K.F_TAU_MAX + n_act] = loop.tau_hi
-    if type(cfg) in CONTROLLER_MATRICES:
-        matrix, slot = CONTROLLER_MATRICES[type(cfg)]
-        ib[slot] = _segments(tail, [matrix(loop.law)])[0]
+    fb[K.F_TAU_MAX:K.F_TAU_MAX + len(loop.idx1)] = loop.tau_hi
     if ib[K.I_TRAJ] == K.TRAJ_WAYPOINTS:
         _, traj_segments = traj_packer(tr)
         breaks, _, _, _, head_t, _ = traj_segments

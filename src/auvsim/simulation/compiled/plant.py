@@ -12,27 +12,26 @@ named tuple of its parameters (:func:`_vehicle`).
 from __future__ import annotations
 
 import math
-from collections import namedtuple
 
 from numba import njit
 
 from auvsim.simulation.compiled.layout import (
     CUR_CONSTANT, CUR_NONE, F_CUR, F_DIST_OFF, F_MINV, I_CUR, I_CUR_N, I_DIST, I_DIST_K, I_IDX1, I_NACT,
-    I_OFF_CUR, I_OFF_DIST, VEHICLE_KEYS,
+    I_OFF_CUR, I_OFF_DIST,
 )
-from auvsim.vehicles.model import coriolis_damping_terms, current_terms
+from auvsim.core.kernels import compiled
+from auvsim.vehicles.model import ModelParams, coriolis_damping_terms, current_terms
 
-VehicleParams = namedtuple("VehicleParams", VEHICLE_KEYS)
 
 _inline = njit(inline="always")
 
-_cd_terms = _inline(coriolis_damping_terms)
-_current_terms = _inline(current_terms)
+_cd_terms = compiled(coriolis_damping_terms)
+_current_terms = compiled(current_terms)
 
 
 @_inline
 def _vehicle(fb, o):
-    return VehicleParams(fb[o], fb[o + 1], fb[o + 2], fb[o + 3], fb[o + 4], fb[o + 5], fb[o + 6],
+    return ModelParams(fb[o], fb[o + 1], fb[o + 2], fb[o + 3], fb[o + 4], fb[o + 5], fb[o + 6],
                          fb[o + 7], fb[o + 8], fb[o + 9], fb[o + 10], fb[o + 11], fb[o + 12],
                          fb[o + 13], fb[o + 14], fb[o + 15])
 
