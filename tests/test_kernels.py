@@ -15,7 +15,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from auvsim.control import CONTROLLERS, ControlContext, HeadingAutopilot, PID
+from auvsim.control import CONTROLLERS, ComputedTorque, ControlContext, HeadingAutopilot, PID, SlidingMode
+from auvsim.control.base import W_COS, W_SIN, WORK_SIZE
 from auvsim.control.autopilot import heading_autopilot_law
 from auvsim.control.pid import pid_law
 from auvsim.control.tracking import tracking_errors
@@ -89,7 +90,9 @@ _finite = st.floats(-50.0, 50.0, allow_nan=False)
 @settings(max_examples=40, deadline=None)
 @given(x=st.lists(_finite, min_size=12, max_size=12), ref=st.lists(_finite, min_size=14, max_size=14),
        which=st.sampled_from([(PID(), ("u", "v")), (PID(), ("u", "v", "r")), (PID(), ("w", "r")),
-                              (HeadingAutopilot(), ("u", "r")), (HeadingAutopilot(), ("u", "w", "r"))]),
+                              (HeadingAutopilot(), ("u", "r")), (HeadingAutopilot(), ("u", "w", "r")),
+                              (ComputedTorque(), ("u", "v")), (ComputedTorque(), ("u", "v", "r")),
+                              (SlidingMode(), ("u", "v", "w")), (SlidingMode(), ("w", "r"))]),
        limit=st.sampled_from([math.inf, 5.0]))
 def test_compiled_twin_computes_what_the_python_kernel_computes(x, ref, which, limit):
     cfg, actuated = which
@@ -97,7 +100,8 @@ def test_compiled_twin_computes_what_the_python_kernel_computes(x, ref, which, l
     law = type(cfg).kernel
     outputs = []
     for f, array in ((law, list), (compiled(law), np.array)):
-        tau, z_dot, w = array([0.0] * 4), array([0.0] * 4), array([0.0] * 32)
+        tau, z_dot, w = array([0.0] * 4), array([0.0] * 4), array([0.0] * WORK_SIZE)
+        w[W_COS], w[W_SIN] = math.cos(x[3]), math.sin(x[3])  # what both engines hand a law
         f(array(p), array(q) if array is list else np.array(q, dtype=np.int64), 1.0, array(x), array(ref),
           tau, z_dot, w)
         outputs.append(np.concatenate([np.asarray(tau)[:len(actuated)], np.asarray(z_dot)[:n_states]]))

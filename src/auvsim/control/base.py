@@ -24,7 +24,10 @@ The kernel's signature is ``law(p, q, t, x, ref, tau, z_dot, w)``:
 * ``tau``: written, the force on the actuated DOF before saturation
   (partition order, ``n_actuated`` entries);
 * ``z_dot``: written, the derivative of ``z``;
-* ``w``: scratch, :data:`WORK_SIZE` floats.
+* ``w``: scratch, :data:`WORK_SIZE` floats; on entry ``w[W_COS]`` and
+  ``w[W_SIN]`` hold ``cos(psi)`` and ``sin(psi)`` of ``x`` (the rotation
+  ``J(psi)``, which the engine has formed already), and a law must not
+  write them.
 
 A user-written controller is any callable ``controller(t, eta, nu, ref) ->
 tau_a`` returning the force on the actuated DOF.
@@ -32,6 +35,7 @@ tau_a`` returning the force on the actuated DOF.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar, NamedTuple
@@ -54,6 +58,8 @@ __all__ = [
     "MAX_GAIN",
     "MAX_LAW_STATES",
     "WORK_SIZE",
+    "W_COS",
+    "W_SIN",
     "LawInputs",
     "KernelLaw",
 ]
@@ -67,6 +73,8 @@ MAX_GAIN = 1e15
 MAX_LAW_STATES = 4
 #: Length of the scratch array ``w`` a law's kernel receives.
 WORK_SIZE = 32
+#: Slots of ``w`` that hold ``cos(psi)`` and ``sin(psi)`` of the state when a law's kernel is called.
+W_COS, W_SIN = WORK_SIZE - 2, WORK_SIZE - 1
 
 #: The 2x2 skew matrix S with R(psi)' = r R(psi) S.
 S2 = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -176,7 +184,9 @@ class KernelLaw(ControlLaw):
         row = [*ref.eta.tolist(), *ref.eta_dot.tolist(), *ref.eta_ddot.tolist(), 0.0, 0.0]
         tau = [0.0] * self.n_actuated
         z_dot = [0.0] * self.n_states
-        self.kernel(self.p, self.q, float(t), x, row, tau, z_dot, [0.0] * WORK_SIZE)
+        w = [0.0] * WORK_SIZE
+        w[W_COS], w[W_SIN] = math.cos(x[3]), math.sin(x[3])
+        self.kernel(self.p, self.q, float(t), x, row, tau, z_dot, w)
         return np.array(tau), np.array(z_dot)
 
 

@@ -70,7 +70,7 @@ from auvsim.vehicles.partition import normalize_actuated
 from auvsim.vehicles.state import DOF, DOF_INDEX, ETA, NU
 from auvsim.vehicles.parameters import Vehicle, load_vehicle
 from auvsim.control.base import (
-    MAX_GAIN, ControlContext, ControllerConfig, KernelLaw, LawInputs, tracked_outputs,
+    MAX_GAIN, W_COS, W_SIN, ControlContext, ControllerConfig, KernelLaw, LawInputs, tracked_outputs,
 )
 from auvsim.control.tracking import MODEL, OUTPUTS, model_force_kernel, pack_model, tracking_errors
 
@@ -252,8 +252,8 @@ def lqr_law(p, q, t, x, ref, tau, z_dot, w):
     w[22] = x[6]
     w[23] = x[7]
     if q[_TRACKED]:
-        c = math.cos(x[3])
-        s = math.sin(x[3])
+        c = w[W_COS]
+        s = w[W_SIN]
         iu = q[_COLUMN]
         iv = q[_COLUMN + 1]
         ex = w[0]

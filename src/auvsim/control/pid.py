@@ -11,7 +11,7 @@ import numpy as np
 
 from auvsim.core.config import as_float
 from auvsim.core.kernels import block_layout, kernel
-from auvsim.control.base import MAX_GAIN, ControlContext, ControllerConfig, LawInputs, tracked_outputs
+from auvsim.control.base import MAX_GAIN, W_COS, W_SIN, ControlContext, ControllerConfig, LawInputs, tracked_outputs
 from auvsim.control.tracking import OUTPUTS, pack_outputs, tracking_errors
 
 __all__ = ["PID", "pid_law", "PARAMS"]
@@ -45,8 +45,8 @@ def pid_law(p, q, t, x, ref, tau, z_dot, w):
             i += 1
     for row in range(4):
         w[12 + row] = w[8 + row]
-    c = math.cos(x[3])
-    s = math.sin(x[3])
+    c = w[W_COS]
+    s = w[W_SIN]
     if q[_TRACKED]:
         w[12] = c * w[8] + s * w[9]
         w[13] = -s * w[8] + c * w[9]

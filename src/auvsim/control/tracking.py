@@ -15,7 +15,7 @@ import numpy as np
 from auvsim.core.kernels import block_layout, kernel
 from auvsim.vehicles.model import MODEL_KEYS, coriolis_damping_terms, model_params
 from auvsim.vehicles.partition import Partition
-from auvsim.control.base import Reference, TrackedOutputs
+from auvsim.control.base import W_COS, W_SIN, Reference, TrackedOutputs
 
 __all__ = ["output_errors", "body_accelerations", "model_force", "OUTPUTS", "pack_outputs", "tracking_errors",
            "MODEL", "MODEL_INDEX", "pack_model", "realised_accelerations", "model_force_kernel"]
@@ -107,8 +107,8 @@ def tracking_errors(q, x, ref, w):
     wrapped to ``[-pi, pi)``.  The arithmetic of :func:`output_errors`.
     """
     if q[_TRACKED]:
-        c = math.cos(x[3])
-        s = math.sin(x[3])
+        c = w[W_COS]
+        s = w[W_SIN]
         w[0] = x[0] - ref[0]
         w[1] = x[1] - ref[1]
         w[4] = (c * x[4] - s * x[5]) - ref[4]
@@ -156,8 +156,8 @@ def realised_accelerations(q, x, w, oy, oa):
     acceleration itself for depth and heading.
     """
     if q[_TRACKED]:
-        c = math.cos(x[3])
-        s = math.sin(x[3])
+        c = w[W_COS]
+        s = w[W_SIN]
         px = w[oy]
         py = w[oy + 1]
         r = x[7]

@@ -15,6 +15,7 @@ from __future__ import annotations
 from numba import njit
 
 from auvsim.control import CONTROLLERS
+from auvsim.control.base import W_COS, W_SIN
 from auvsim.core.kernels import compiled, dispatcher, kernel_closure
 from auvsim.simulation.compiled.layout import F_TAU_MAX, I_CTRL, I_NACT, I_OFF_LAW_F, I_OFF_LAW_I, I_SAT
 
@@ -31,9 +32,12 @@ _laws = _inline(_law_dispatch)
 
 
 @_inline
-def _control(fb, ib, t, S, R, j, U, u, W):
+def _control(fb, ib, t, S, R, j, c, s, U, u, W):
     """Saturated actuated force U[u, 0:4] and controller-state derivative U[u, 4:8] at the stage state
-    S[4], time ``t`` and reference row ``R[j]``; W is the law's scratch."""
+    S[4], time ``t`` and reference row ``R[j]``; ``c``, ``s`` are cos and sin of its heading, handed to
+    the law in W, its scratch."""
+    W[W_COS] = c
+    W[W_SIN] = s
     _laws(ib[I_CTRL], fb[ib[I_OFF_LAW_F]:], ib[ib[I_OFF_LAW_I]:], t, S[4], R[j], U[u, 0:4], U[u, 4:8], W)
     _saturate(fb, ib, U, u)
 

@@ -174,14 +174,14 @@ def advance(fb, ib, X, hold, n0, n1, out_t, out_eta, out_nu, out_tau, k):
     S = _scratch(5, NX_MAX)   # rows 0-3: k1..k4, row 4: the stage state
     R = _scratch(3, 14)       # reference at t, t + dt/2, t + dt
     U = _scratch(2, 8)        # row 0: stage-1 (or held) force and z_dot, row 1: stages 2-4
-    W = _scratch(1, 32)[0]    # scratch of the controller and the plant
+    W = _scratch(1, 40)[0]    # scratch: the law's [0:32], the plant's [32:40]
     for i in range(5):
         for j in range(NX_MAX):
             S[i, j] = 0.0
     for i in range(3):
         for j in range(14):
             R[i, j] = 0.0
-    for i in range(32):
+    for i in range(40):
         W[i] = 0.0
     for i in range(8):
         U[1, i] = 0.0
@@ -214,7 +214,7 @@ def advance(fb, ib, X, hold, n0, n1, out_t, out_eta, out_nu, out_tau, k):
             u = 0 if sampled or st == 0 else 1
             if hold_step or not sampled:
                 if st == 0 or not sampled:
-                    _control(fb, ib, ts, S, R, j, U, u, W)
+                    _control(fb, ib, ts, S, R, j, c, s, U, u, W)
             if st == 0:
                 if n == next_rec or n == N:
                     if n == next_rec:
@@ -289,11 +289,11 @@ def advance_held(fb, ib, X, tau_a, t0, dt, n_sub):
     plant = _vehicle(fb, F_PLANT)
     S = _scratch(5, NX_MAX)
     U = _scratch(2, 8)
-    W = _scratch(1, 32)[0]
+    W = _scratch(1, 40)[0]
     for i in range(5):
         for j in range(NX_MAX):
             S[i, j] = 0.0
-    for i in range(32):
+    for i in range(40):
         W[i] = 0.0
     for i in range(8):
         U[0, i] = 0.0

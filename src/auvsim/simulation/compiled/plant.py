@@ -39,7 +39,7 @@ def _vehicle(fb, o):
 # -- plant: derivative of the stage state S[4] into S[out, 0:8] ------------------------------
 @_inline
 def _current(fb, ib, t, W):
-    """Earth-frame current W[28:30] and its rate W[30:32] at ``t``, linear between samples."""
+    """Earth-frame current W[36:38] and its rate W[38:40] at ``t``, linear between samples."""
     n = ib[I_CUR_N]
     o = ib[I_OFF_CUR]
     step = fb[F_CUR]
@@ -50,10 +50,10 @@ def _current(fb, ib, t, W):
     sp = fb[o + k] + f * (fb[o + k + 1] - fb[o + k])
     d = fb[o + n + k] + f * (fb[o + n + k + 1] - fb[o + n + k])
     c, sn = math.cos(d), math.sin(d)
-    W[28] = sp * c
-    W[29] = sp * sn
-    W[30] = ds * c - sp * sn * dd
-    W[31] = ds * sn + sp * c * dd
+    W[36] = sp * c
+    W[37] = sp * sn
+    W[38] = ds * c - sp * sn * dd
+    W[39] = ds * sn + sp * c * dd
 
 
 @_inline
@@ -66,16 +66,16 @@ def _plant(fb, ib, plant, t, S, c, s, U, u, W, out):
     if cur != CUR_NONE:
         if cur == CUR_CONSTANT:
             for i in range(4):
-                W[28 + i] = fb[F_CUR + 1 + i]
+                W[36 + i] = fb[F_CUR + 1 + i]
         else:
             _current(fb, ib, t, W)
-        if W[28] != 0.0 or W[29] != 0.0 or W[30] != 0.0 or W[31] != 0.0:
-            uc, vc, duc, dvc = _current_terms(c, s, r, W[28], W[29], W[30], W[31])
+        if W[36] != 0.0 or W[37] != 0.0 or W[38] != 0.0 or W[39] != 0.0:
+            uc, vc, duc, dvc = _current_terms(c, s, r, W[36], W[37], W[38], W[39])
             ur, vr = uu - uc, vv - vc
     for i in range(4):
-        W[24 + i] = 0.0
+        W[32 + i] = 0.0
     for i in range(ib[I_NACT]):
-        W[24 + ib[I_IDX1 + i]] = U[u, i]
+        W[32 + ib[I_IDX1 + i]] = U[u, i]
     if ib[I_DIST]:
         K = ib[I_DIST_K]
         o = ib[I_OFF_DIST]
@@ -87,9 +87,9 @@ def _plant(fb, ib, plant, t, S, c, s, U, u, W, out):
                     q = 4 * jj + i
                     acc = acc + fb[o + q] * math.sin(fb[o + 4 * K + q] * t + fb[o + 8 * K + q])
                 d = d + acc
-            W[24 + i] = W[24 + i] + d
+            W[32 + i] = W[32 + i] + d
     f = _cd_terms(plant, ur, vr, w, r)
-    g0, g1, g2, g3 = W[24] - f[0], W[25] - f[1], W[26] - f[2], W[27] - f[3]
+    g0, g1, g2, g3 = W[32] - f[0], W[33] - f[1], W[34] - f[2], W[35] - f[3]
     m = F_MINV
     S[out, 0] = c * uu - s * vv
     S[out, 1] = s * uu + c * vv
