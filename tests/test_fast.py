@@ -38,6 +38,8 @@ from auvsim.core.kernels import source_stamp
 from auvsim.guidance.trajectories.base import tangent_heading
 from auvsim.guidance.trajectories.orbits import circle_path
 from auvsim.guidance.trajectories.sine import sine_path
+from auvsim.actuators import generalized_forces
+from auvsim.simulation.compiled import actuation as compiled_actuation
 from auvsim.simulation.compiled import control as compiled_control
 from auvsim.simulation.compiled import paths as compiled_paths
 from auvsim.simulation.compiled import integrate
@@ -297,12 +299,14 @@ def test_kernel_cache_tracks_the_shared_model_source():
     compiled (Numba's cache sees edits of integrate.py only); every one counts."""
     assert set(integrate.SHARED_FUNCTIONS) == {coriolis_damping_terms, current_terms}
     assert {m.__name__ for m in integrate.KERNEL_MODULES} == {
-        f"auvsim.simulation.compiled.{name}" for name in ("layout", "paths", "control", "plant")}
+        f"auvsim.simulation.compiled.{name}" for name in ("layout", "paths", "control", "actuation", "plant")}
     laws, paths = compiled_control.LAW_KERNEL_FUNCTIONS, compiled_paths.PATH_KERNEL_FUNCTIONS
     assert {pid_law, heading_autopilot_law, tracking_errors} <= set(laws)
     assert {tangent_heading, circle_path, sine_path} <= set(paths)
+    actuators = compiled_actuation.ACTUATOR_KERNEL_FUNCTIONS
+    assert generalized_forces in actuators
     sources = (*integrate.SHARED_FUNCTIONS, *integrate.KERNEL_MODULES, *laws, compiled_control.LAW_DISPATCH_SOURCE,
-               *paths, compiled_paths.PATH_DISPATCH_SOURCE)
+               *paths, compiled_paths.PATH_DISPATCH_SOURCE, *actuators, compiled_actuation.ACTUATOR_DISPATCH_SOURCE)
     assert integrate._compiled_stamp() == integrate.DEPENDENCY_STAMP == source_stamp(sources)
     for fewer in (sources[:1], sources[:-1], sources[1:], [s for s in sources if s is not pid_law]):
         assert source_stamp(fewer) != integrate.DEPENDENCY_STAMP

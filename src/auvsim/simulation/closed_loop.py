@@ -16,6 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
+from auvsim.actuators import GeneralizedActuators
 from auvsim.control import CallableController, ControlContext, Reference
 from auvsim.simulation.limits import DIVERGENCE_LIMITS
 from auvsim.simulation.scenario import INTEGRATORS, Scenario
@@ -86,8 +87,7 @@ class ClosedLoop:
     plant: Plant
     law: object
     idx1: np.ndarray
-    tau_lo: np.ndarray
-    tau_hi: np.ndarray
+    actuators: GeneralizedActuators
     disturbance: object
     current: object
 
@@ -100,7 +100,7 @@ class ClosedLoop:
         rng_d, rng_c = random_streams(s.seed)
         return cls(
             scenario=s, plant=Plant(s.vehicle), law=s.controller.build(ctx), idx1=part.idx1,
-            tau_lo=-tau_max, tau_hi=tau_max,
+            actuators=GeneralizedActuators(tuple(tau_max.tolist())),
             disturbance=s.disturbance.realize(rng_d) if s.disturbance.active else None,
             current=s.current.realize(rng_c, s.duration) if s.current.kind != "none" else None,
         )
@@ -114,19 +114,33 @@ class ClosedLoop:
         return Reference(*self.scenario.trajectory.evaluate(t))
 
     def control(self, t: float, x: np.ndarray, z: np.ndarray, ref: Reference | None = None):
-        """Saturated actuated force and controller-state derivative at ``(t, x, z)``.
+        """Actuated force and controller-state derivative at ``(t, x, z)``.
 
-        ``ref`` is the reference at ``t`` when the caller already has it.
+        The law's commands go through the actuators (their kernel, run in
+        Python) when some limit is finite.  ``ref`` is the reference at ``t``
+        when the caller already has it.
         """
         tau_a, z_dot = self.law(t, x[ETA], x[NU], self.reference(t) if ref is None else ref, z)
         if self.saturates:
-            tau_a = np.minimum(np.maximum(tau_a, self.tau_lo), self.tau_hi)
+            p, q = self._actuator_blocks
+            tau = [0.0] * len(self.idx1)
+            self.actuators.kernel(p, q, tau_a.tolist(), tau)
+            tau_a = np.array(tau)
         return tau_a, z_dot
 
     @cached_property
     def saturates(self) -> bool:
         """True when some actuated DOF has a finite limit (computed once per run)."""
-        return bool(np.isfinite(self.tau_hi).any())
+        return self.actuators.saturates
+
+    @cached_property
+    def _actuator_blocks(self) -> tuple[tuple[float, ...], tuple[int, ...]]:
+        return self.actuators.kernel_inputs()
+
+    @property
+    def tau_hi(self) -> np.ndarray:
+        """The actuator limits of the actuated DOF [N, N m] (``inf`` for none)."""
+        return np.array(self.actuators.limits)
 
     def plant_rhs(self, t: float, x: np.ndarray, tau_a: np.ndarray) -> np.ndarray:
         """Plant state derivative with the actuated force ``tau_a`` held."""

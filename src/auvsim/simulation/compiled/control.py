@@ -1,7 +1,8 @@
-"""The controllers in the compiled engine, and actuator saturation.
+"""The controllers in the compiled engine.
 
 :func:`_control` applies the scenario's law at the stage state ``S[4]``
-against the reference row ``R[j]`` and clips the force to the actuator limits.
+against the reference row ``R[j]`` and turns its commands into forces through
+the actuators (:mod:`~auvsim.simulation.compiled.actuation`).
 Every built-in law is a kernel (:mod:`auvsim.core.kernels`) beside its
 configuration in :mod:`auvsim.control`: it is compiled from the function the
 reference engine runs, and reached through a dispatch generated from the
@@ -17,7 +18,8 @@ from numba import njit
 from auvsim.control import CONTROLLERS
 from auvsim.control.base import W_COS, W_SIN
 from auvsim.core.kernels import compiled, dispatcher, kernel_closure
-from auvsim.simulation.compiled.layout import F_TAU_MAX, I_CTRL, I_NACT, I_OFF_LAW_F, I_OFF_LAW_I, I_SAT
+from auvsim.simulation.compiled.actuation import _actuate
+from auvsim.simulation.compiled.layout import I_CTRL, I_OFF_LAW_F, I_OFF_LAW_I
 
 _inline = njit(inline="always")
 
@@ -33,24 +35,10 @@ _laws = _inline(_law_dispatch)
 
 @_inline
 def _control(fb, ib, t, S, R, j, c, s, U, u, W):
-    """Saturated actuated force U[u, 0:4] and controller-state derivative U[u, 4:8] at the stage state
+    """Actuated force U[u, 0:4] and controller-state derivative U[u, 4:8] at the stage state
     S[4], time ``t`` and reference row ``R[j]``; ``c``, ``s`` are cos and sin of its heading, handed to
     the law in W, its scratch."""
     W[W_COS] = c
     W[W_SIN] = s
     _laws(ib[I_CTRL], fb[ib[I_OFF_LAW_F]:], ib[ib[I_OFF_LAW_I]:], t, S[4], R[j], U[u, 0:4], U[u, 4:8], W)
-    _saturate(fb, ib, U, u)
-
-
-@_inline
-def _saturate(fb, ib, U, u):
-    """Clip the actuated force U[u, 0:n_act] to the actuator limits, when some limit is finite."""
-    if ib[I_SAT]:
-        for i in range(ib[I_NACT]):
-            hi = fb[F_TAU_MAX + i]
-            x = U[u, i]
-            if x < -hi:
-                x = -hi
-            if x > hi:
-                x = hi
-            U[u, i] = x
+    _actuate(fb, ib, U, u)

@@ -39,6 +39,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from auvsim.core.kernels import source_stamp
+from auvsim.simulation.compiled import actuation as _actuation_module
 from auvsim.simulation.compiled import control as _control_module
 from auvsim.simulation.compiled import layout as _layout_module
 from auvsim.simulation.compiled import paths as _paths_module
@@ -59,12 +60,13 @@ __all__ = ["advance", "advance_held", "SHARED_FUNCTIONS", "KERNEL_MODULES", "DEP
 #: The reference path's scalar functions that the kernel compiles (from auvsim.vehicles.model).
 SHARED_FUNCTIONS = (coriolis_damping_terms, current_terms)
 #: The modules of this package whose kernels :func:`advance` and :func:`advance_held` compile.
-KERNEL_MODULES = (_layout_module, _paths_module, _control_module, _plant_module)
+KERNEL_MODULES = (_layout_module, _paths_module, _control_module, _actuation_module, _plant_module)
 #: Hash of their source, of :data:`SHARED_FUNCTIONS`, of the law and path kernels and of the dispatches
 #: generated from the controller and trajectory registries, compiled into the cache by :func:`_compiled_stamp`.
 DEPENDENCY_STAMP = source_stamp((*SHARED_FUNCTIONS, *KERNEL_MODULES, *_control_module.LAW_KERNEL_FUNCTIONS,
                                  _control_module.LAW_DISPATCH_SOURCE, *_paths_module.PATH_KERNEL_FUNCTIONS,
-                                 _paths_module.PATH_DISPATCH_SOURCE))
+                                 _paths_module.PATH_DISPATCH_SOURCE, *_actuation_module.ACTUATOR_KERNEL_FUNCTIONS,
+                                 _actuation_module.ACTUATOR_DISPATCH_SOURCE))
 
 
 # Every helper is inlined into :func:`advance` (inline="always"), which is compiled

@@ -38,7 +38,10 @@ INTS = block_layout(
     traj=1,        # trajectory kind: TRAJ_WAYPOINTS, or TRAJ_KERNEL + i for a path kernel
     ctrl=1,        # controller kind: i for LAW_KERNELS[i]
     heading=1,     # 1 when the reference's heading is needed (yaw actuated)
-    sat=1,         # 1 when some actuated DOF has a finite limit
+    sat=1,         # 1 when some actuated DOF has a finite limit (the actuators run)
+    act=1,         # actuator kind: i for ACTUATOR_KINDS[i]
+    off_act_f=1,   # fb offset of the actuators' float block p
+    off_act_i=1,   # ib offset of their integer block q
     dist=1,        # 1 when a disturbance force is added
     dist_k=1,      # number of sinusoids per DOF
     off_dist=1,    # fb offset of amplitude, frequency, phase (each K x 4, row major)
@@ -64,7 +67,6 @@ FLOATS = block_layout(
     limit=8,       # divergence limits of the 8 states
     plant=len(MODEL_KEYS),  # plant parameters (VEHICLE_KEYS)
     minv=16,       # inverse of the plant's M, row major
-    tau_max=4,     # actuator limits, actuated order
     dist_off=4,    # disturbance offset
     cur=5,         # step, Vc (2), Vc_dot (2) of a constant current
 )
@@ -72,6 +74,7 @@ FLOATS = block_layout(
 I_N, I_EVERY, I_SAMPLED, I_HOLD, I_NX, I_NACT, I_IDX1 = (
     INTS[k] for k in ("n", "every", "sampled", "hold", "nx", "nact", "idx1"))
 I_TRAJ, I_CTRL, I_HEADING, I_SAT = (INTS[k] for k in ("traj", "ctrl", "heading", "sat"))
+I_ACT, I_OFF_ACT_F, I_OFF_ACT_I = (INTS[k] for k in ("act", "off_act_f", "off_act_i"))
 I_DIST, I_DIST_K, I_OFF_DIST = (INTS[k] for k in ("dist", "dist_k", "off_dist"))
 I_CUR, I_CUR_N, I_OFF_CUR = (INTS[k] for k in ("cur", "cur_n", "off_cur"))
 I_WP_K, I_OFF_WP, I_HEAD_N, I_OFF_HEAD = (INTS[k] for k in ("wp_k", "off_wp", "head_n", "off_head"))
@@ -80,7 +83,7 @@ I_OFF_LAW_F, I_OFF_LAW_I, I_OFF_PATH_F, I_OFF_PATH_I = (
 I_SIZE = INTS["size"]
 
 F_DT, F_H2, F_DT6, F_PERIOD, F_STILL, F_LIMIT = (FLOATS[k] for k in ("dt", "h2", "dt6", "period", "still", "limit"))
-F_PLANT, F_MINV, F_TAU_MAX, F_DIST_OFF, F_CUR = (FLOATS[k] for k in ("plant", "minv", "tau_max", "dist_off", "cur"))
+F_PLANT, F_MINV, F_DIST_OFF, F_CUR = (FLOATS[k] for k in ("plant", "minv", "dist_off", "cur"))
 F_SIZE = FLOATS["size"]
 
 TRAJ_WAYPOINTS = 0

@@ -35,6 +35,7 @@ from auvsim.simulation.closed_loop import DIVERGENCE_LIMITS, ClosedLoop, record_
 from auvsim.vehicles.state import STATE_NAMES
 from auvsim.guidance.trajectories import SPEED_EPS, WaypointTrajectory
 from auvsim.simulation.compiled import layout as K
+from auvsim.simulation.compiled.actuation import ACTUATOR_KINDS
 from auvsim.simulation.compiled.control import LAW_KERNELS
 from auvsim.simulation.compiled.paths import PATH_KERNELS
 
@@ -232,12 +233,16 @@ def pack(scenario: Scenario) -> Packed:
     ib[K.I_OFF_LAW_I] = K.I_SIZE + len(ib_tail)
     ib_tail.extend(law.q)
     ib[K.I_SAT] = loop.saturates
+    ib[K.I_ACT] = ACTUATOR_KINDS.index(type(loop.actuators))
+    act_p, act_q = loop.actuators.kernel_inputs()
+    ib[K.I_OFF_ACT_F] = _segments(tail, [np.asarray(act_p, dtype=float)])[0]
+    ib[K.I_OFF_ACT_I] = K.I_SIZE + len(ib_tail)
+    ib_tail.extend(int(v) for v in act_q)
 
     fb[K.F_DT], fb[K.F_H2], fb[K.F_DT6] = s.dt, 0.5 * s.dt, s.dt / 6.0
     fb[K.F_PERIOD] = s.control_period if sampled else s.dt
     fb[K.F_STILL] = SPEED_EPS * SPEED_EPS
     fb[K.F_LIMIT:K.F_LIMIT + 8] = [DIVERGENCE_LIMITS[n] for n in STATE_NAMES]
-    fb[K.F_TAU_MAX:K.F_TAU_MAX + len(loop.idx1)] = loop.tau_hi
     if ib[K.I_TRAJ] == K.TRAJ_WAYPOINTS:
         _, traj_segments = traj_packer(tr)
         breaks, _, _, _, head_t, _ = traj_segments

@@ -1,0 +1,17 @@
+"""Actuators: what turns a controller's commands into forces and moments on the body.
+
+One module per actuator kind, each with its arithmetic written once as a kernel
+(:mod:`auvsim.core.kernels`), and :data:`ACTUATORS`, the registry of kinds.
+The closed loop runs the controller's commands through the scenario's
+actuators; the compiled engine composes the kinds of this registry.
+
+* :mod:`~auvsim.actuators.generalized`: :class:`GeneralizedActuators`, a force
+  directly on each actuated DOF within a limit (the paper's actuation).
+"""
+
+from auvsim.actuators.generalized import GeneralizedActuators, generalized_forces
+
+__all__ = ["ACTUATORS", "GeneralizedActuators", "generalized_forces"]
+
+#: Registry: actuator kind -> class.
+ACTUATORS: dict[str, type] = {cls.kind: cls for cls in (GeneralizedActuators,)}
