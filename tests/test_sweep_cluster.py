@@ -92,6 +92,7 @@ def test_lost_worker_is_retried(cluster, tmp_path):
     assert len(list(Path(tmp_path, "cluster", "parts").glob("part-*.parquet"))) == 10
 
 
+
 @pytest.mark.parametrize("sig, group", [(signal.SIGINT, True), (signal.SIGTERM, False)],
                          ids=["ctrl-c-to-the-group", "sigterm-to-the-command"])
 def test_ctrl_c_on_a_local_cluster_keeps_the_chunks_and_exits_130(sig, group, tmp_path):
@@ -115,7 +116,7 @@ def test_ctrl_c_on_a_local_cluster_keeps_the_chunks_and_exits_130(sig, group, tm
     stdout, stderr = proc.communicate(timeout=60)
     _, alive = psutil.wait_procs(children, timeout=30)
     assert alive == []
-    assert proc.returncode == 130 and stdout == ""
+    assert proc.returncode == 130 and stdout == "", (stdout[-500:], stderr[-500:])
     saved = len(list(out.glob("parts/part-*.parquet"))) * 5
     assert stderr == (f"auvsim: interrupted: {saved} of 2000 samples are saved in {out}; "
                       "run the same command again to resume\n")
