@@ -1,86 +1,26 @@
-"""Shared geometry of the position-tracking laws (computed torque and sliding mode).
+"""Shared kernels of the position-tracking laws (computed torque, sliding mode, PID, LQR).
 
-Both command a desired earth-frame acceleration per tracked output and map it
-to body accelerations of the actuated DOF, then to forces through Eq. (18):
-``tau_a = M_bar a + C1_bar nu1 + C2_bar nu2``.  The arithmetic is done on
-Python floats: these functions run at every integrator stage.
+The laws form the output errors (:func:`tracking_errors`), command a desired
+earth-frame acceleration per tracked output, map it to body accelerations of
+the actuated DOF (:func:`realised_accelerations`), then to forces through
+Eq. (18), ``tau_a = M_bar a + C1_bar nu1 + C2_bar nu2``
+(:func:`model_force_kernel`).  They are kernels (:mod:`auvsim.core.kernels`):
+both engines run them, at every integrator stage.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from auvsim.core.kernels import block_layout, kernel
 from auvsim.vehicles.model import MODEL_KEYS, coriolis_damping_terms, model_params
 from auvsim.vehicles.partition import Partition
-from auvsim.control.base import W_COS, W_SIN, Reference, TrackedOutputs
+from auvsim.control.base import W_COS, W_SIN, TrackedOutputs
 
-__all__ = ["output_errors", "body_accelerations", "model_force", "OUTPUTS", "pack_outputs", "tracking_errors",
-           "MODEL", "MODEL_INDEX", "pack_model", "realised_accelerations", "model_force_kernel"]
+__all__ = ["OUTPUTS", "pack_outputs", "tracking_errors", "MODEL", "MODEL_INDEX", "pack_model",
+           "realised_accelerations", "model_force_kernel"]
 
 _TWO_PI = 2.0 * math.pi
-
-
-def output_errors(out: TrackedOutputs, eta: list[float], nu: list[float], ref: Reference):
-    """Tracked outputs as ``(row, e, e', y_d'')`` with ``e = y - y_d``.
-
-    ``row`` is the position of the output in ``eta`` (0 x, 1 y, 2 z, 3 psi).
-    The heading error is wrapped to ``[-pi, pi)``.
-    """
-    d, dd, ddd = ref.eta.tolist(), ref.eta_dot.tolist(), ref.eta_ddot.tolist()
-    rows = []
-    if out.horizontal:
-        c, s = math.cos(eta[3]), math.sin(eta[3])
-        xdot = c * nu[0] - s * nu[1]
-        ydot = s * nu[0] + c * nu[1]
-        rows.append((0, eta[0] - d[0], xdot - dd[0], ddd[0]))
-        rows.append((1, eta[1] - d[1], ydot - dd[1], ddd[1]))
-    if out.depth:
-        rows.append((2, eta[2] - d[2], nu[2] - dd[2], ddd[2]))
-    if out.heading:
-        e = (eta[3] - d[3] + math.pi) % _TWO_PI - math.pi
-        rows.append((3, e, nu[3] - dd[3], ddd[3]))
-    return rows
-
-
-def body_accelerations(out: TrackedOutputs, eta, nu, y_ddot: dict[int, float], n_actuated: int) -> list[float]:
-    """Actuated body accelerations that realise the commanded output accelerations.
-
-    For x-y: ``a = J11^T p_ddot - r S nu1`` (from ``p' = J11 nu1`` and
-    ``J11' = r J11 S``, ``S = [[0, -1], [1, 0]]``); for depth and heading the
-    output is the integral of the velocity, so ``a = y_ddot``.
-    """
-    a = [0.0] * n_actuated
-    if out.horizontal:
-        c, s = math.cos(eta[3]), math.sin(eta[3])
-        px, py = y_ddot[0], y_ddot[1]
-        r = nu[3]
-        iu, iv = out.uv_index
-        a[iu] = c * px + s * py + r * nu[1]
-        a[iv] = -s * px + c * py - r * nu[0]
-    if out.depth:
-        a[out.w_index] = y_ddot[2]
-    if out.heading:
-        a[out.r_index] = y_ddot[3]
-    return a
-
-
-def model_force(partition: Partition, a: list[float], nu: list[float]) -> np.ndarray:
-    """``tau_a = M_bar a + n1 - M12 M22^-1 n2`` with ``n = (C + D) nu`` of the controller's model (Eq. 18)."""
-    n = coriolis_damping_terms(partition.vehicle, nu[0], nu[1], nu[2], nu[3])
-    M_bar, K = partition.M_bar_rows, partition.K_rows
-    i1, i2 = partition.idx1_list, partition.idx2_list
-    out = []
-    for i, Mi in enumerate(M_bar):
-        force = n[i1[i]]
-        for j, k in enumerate(i2):
-            force -= K[i][j] * n[k]
-        for j, aj in enumerate(a):
-            force += Mi[j] * aj
-        out.append(force)
-    return np.array(out)
 
 
 #: Integer block of the tracking laws' kernels: ``tracked`` (4 flags: x, y, z, psi),
@@ -104,7 +44,7 @@ def tracking_errors(q, x, ref, w):
 
     Only the outputs flagged in ``q``'s :data:`OUTPUTS` block are written; the
     x-y rates are the earth-frame velocity ``J11 nu1``, the heading error is
-    wrapped to ``[-pi, pi)``.  The arithmetic of :func:`output_errors`.
+    wrapped to ``[-pi, pi)``.
     """
     if q[_TRACKED]:
         c = w[W_COS]
@@ -152,7 +92,7 @@ def pack_model(partition: Partition, out: TrackedOutputs) -> tuple[list[float], 
 def realised_accelerations(q, x, w, oy, oa):
     """Body accelerations ``w[oa:oa + n_act]`` that realise the output accelerations ``w[oy:oy + 4]``.
 
-    The arithmetic of :func:`body_accelerations`: ``J11^T p'' - r S nu1`` for x-y, the output's
+    ``J11^T p'' - r S nu1`` for x-y (from ``p' = J11 nu1`` and ``J11' = r J11 S``), the output's
     acceleration itself for depth and heading.
     """
     if q[_TRACKED]:
@@ -174,8 +114,7 @@ def model_force_kernel(p, o, q, u0, v0, w0, r0, w, oa, tau):
     """``tau_a = M_bar a + n1 - M12 M22^-1 n2`` (Eq. 18) into ``tau``.
 
     ``n = (C + D) nu`` of the model packed at ``p[o:]`` (:data:`MODEL`) at
-    ``nu = (u0, v0, w0, r0)``, ``a = w[oa:oa + n_act]``.  The arithmetic of
-    :func:`model_force`.
+    ``nu = (u0, v0, w0, r0)``, ``a = w[oa:oa + n_act]``.
     """
     n = coriolis_damping_terms(model_params(p, o + _MP), u0, v0, w0, r0)
     nact = q[_NACT]
