@@ -137,11 +137,6 @@ class ClosedLoop:
     def _actuator_blocks(self) -> tuple[tuple[float, ...], tuple[int, ...]]:
         return self.actuators.kernel_inputs()
 
-    @property
-    def tau_hi(self) -> np.ndarray:
-        """The actuator limits of the actuated DOF [N, N m] (``inf`` for none)."""
-        return np.array(self.actuators.limits)
-
     def plant_rhs(self, t: float, x: np.ndarray, tau_a: np.ndarray) -> np.ndarray:
         """Plant state derivative with the actuated force ``tau_a`` held."""
         tau = expand_force(self, tau_a)
