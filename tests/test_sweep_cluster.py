@@ -100,11 +100,14 @@ def test_ctrl_c_on_a_local_cluster_keeps_the_chunks_and_exits_130(sig, group, tm
     service manager or `kill PID` sends it: one line, exit 130, parts kept, no worker process left."""
     psutil = pytest.importorskip("psutil")  # a dependency of distributed
     out = tmp_path / "interrupted"
+    # 20 000 samples: far more than can finish between the first part and the signal.  If the command
+    # does not exit, SIGABRT makes Python's fault handler print every thread's stack into the failure.
     proc = subprocess.Popen(
-        [sys.executable, "-m", "auvsim", "sweep", "paper-circle-2d", "--set", "duration=20", "--samples", "2000",
+        [sys.executable, "-m", "auvsim", "sweep", "paper-circle-2d", "--set", "duration=20", "--samples", "20000",
          "--vary", "m=uniform:-10%:10%", "--out", str(out), "--workers", "2", "--chunk-size", "5"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 60
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        env=dict(os.environ, PYTHONFAULTHANDLER="1"))
+    deadline = time.monotonic() + 120
     while not list(out.glob("parts/part-*.parquet")) and time.monotonic() < deadline:
         time.sleep(0.02)
     children = psutil.Process(proc.pid).children(recursive=True)
@@ -113,11 +116,37 @@ def test_ctrl_c_on_a_local_cluster_keeps_the_chunks_and_exits_130(sig, group, tm
         os.killpg(proc.pid, sig)
     else:
         proc.send_signal(sig)
-    stdout, stderr = proc.communicate(timeout=60)
+    try:
+        stdout, stderr = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGABRT)
+        stdout, stderr = proc.communicate(timeout=30)
+        pytest.fail(f"the command did not exit within 60 s of the signal; its threads:\n{stderr[-6000:]}")
     _, alive = psutil.wait_procs(children, timeout=30)
     assert alive == []
     assert proc.returncode == 130 and stdout == "", (stdout[-500:], stderr[-500:])
     saved = len(list(out.glob("parts/part-*.parquet"))) * 5
-    assert stderr == (f"auvsim: interrupted: {saved} of 2000 samples are saved in {out}; "
+    assert stderr == (f"auvsim: interrupted: {saved} of 20000 samples are saved in {out}; "
                       "run the same command again to resume\n")
-    assert 0 < saved < 2000 and not (out / "samples.parquet").exists()
+    assert 0 < saved < 20000 and not (out / "samples.parquet").exists()
+
+
+def test_a_worker_that_outlives_its_cluster_is_killed_within_the_bound():
+    """A process still running SHUTDOWN_TIMEOUT after the cluster closed (one that ignores SIGTERM, as a
+    worker busy compiling may seem to) is killed, so that the command's exit never waits for it."""
+    psutil = pytest.importorskip("psutil")
+    from auvsim.sweep import engine
+
+    stubborn = subprocess.Popen([sys.executable, "-c", "import signal, time; "
+                                 "signal.signal(signal.SIGTERM, signal.SIG_IGN); time.sleep(120)"])
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    try:
+        processes = [p for p in engine._child_processes() if p.pid in (stubborn.pid, gone.pid)]
+        assert [p.pid for p in processes] == [stubborn.pid]  # a finished child is no longer listed
+        start = time.monotonic()
+        killed = engine._reap(processes, timeout=0.5)
+        assert [p.pid for p in killed] == [stubborn.pid] and not psutil.pid_exists(stubborn.pid)
+        assert time.monotonic() - start < 5
+    finally:
+        stubborn.kill()

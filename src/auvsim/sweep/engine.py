@@ -44,6 +44,7 @@ __all__ = [
     "TASK_RETRIES",
     "MAX_WORKERS_PER_CPU",
     "IN_FLIGHT_PER_WORKER",
+    "SHUTDOWN_TIMEOUT",
     "LOOPBACK",
 ]
 
@@ -57,6 +58,8 @@ TASK_RETRIES = 2
 MAX_WORKERS_PER_CPU = 4
 #: Tasks submitted ahead per worker thread (more are submitted as chunks finish).
 IN_FLIGHT_PER_WORKER = 4
+#: Seconds a local cluster's worker process may take to stop after the cluster closed, before it is killed.
+SHUTDOWN_TIMEOUT = 5.0
 #: The only address the local cluster listens on.
 LOOPBACK = "127.0.0.1"
 
@@ -329,9 +332,38 @@ def _dask_engine(n: int, scheduler: str | None, timeout: float, worker_timeout: 
                                    scheduler_kwargs={"dashboard_address": f"{LOOPBACK}:0"},
                                    silence_logs=logging.CRITICAL)
         client = Client(cluster, set_as_default=False)
+    processes = _child_processes()
     try:
         yield DaskEngine(client, worker_timeout)
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        try:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+        finally:
+            if cluster is not None:
+                _reap(processes)
+
+
+def _child_processes() -> list:
+    """This process's children (the local cluster's worker processes, once it is up)."""
+    import psutil  # a dependency of distributed
+
+    return psutil.Process().children(recursive=True)
+
+
+def _reap(processes: list, timeout: float = SHUTDOWN_TIMEOUT) -> list:
+    """Kill what is left of ``processes`` ``timeout`` seconds after the cluster closed; return those killed.
+
+    A worker busy in a long task (a first compilation of the kernel) can outlive
+    the cluster's own shutdown; Python's exit would then wait for it without a
+    bound.  Processes that were already gone are skipped.
+    """
+    import psutil
+
+    _, alive = psutil.wait_procs(processes, timeout=timeout)
+    for process in alive:
+        with suppress(psutil.Error):
+            process.kill()
+    psutil.wait_procs(alive, timeout=timeout)
+    return alive
