@@ -141,9 +141,16 @@ def test_a_worker_that_outlives_its_cluster_is_killed_within_the_bound():
                                  "signal.signal(signal.SIGTERM, signal.SIG_IGN); time.sleep(120)"])
     gone = subprocess.Popen([sys.executable, "-c", "pass"])
     gone.wait()
+
+    class Nanny:  # what _worker_processes reads of a LocalCluster's nannies
+        def __init__(self, pid):
+            self.process = type("WorkerProcess", (), {"pid": pid})()
+
+    cluster = type("Cluster", (), {"workers": {"a": Nanny(stubborn.pid), "b": Nanny(gone.pid), "c": Nanny(None)}})()
     try:
-        processes = [p for p in engine._child_processes() if p.pid in (stubborn.pid, gone.pid)]
-        assert [p.pid for p in processes] == [stubborn.pid]  # a finished child is no longer listed
+        processes = engine._worker_processes(cluster)
+        assert [p.pid for p in processes] == [stubborn.pid]  # the exited one, and one without a process, skipped
+        assert engine._worker_processes(None) == []  # a remote scheduler: nothing of ours to reap
         start = time.monotonic()
         killed = engine._reap(processes, timeout=0.5)
         assert [p.pid for p in killed] == [stubborn.pid] and not psutil.pid_exists(stubborn.pid)

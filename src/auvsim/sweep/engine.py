@@ -332,24 +332,29 @@ def _dask_engine(n: int, scheduler: str | None, timeout: float, worker_timeout: 
                                    scheduler_kwargs={"dashboard_address": f"{LOOPBACK}:0"},
                                    silence_logs=logging.CRITICAL)
         client = Client(cluster, set_as_default=False)
-    processes = _child_processes()
     try:
         yield DaskEngine(client, worker_timeout)
     finally:
+        processes = _worker_processes(cluster)
         try:
             client.close()
             if cluster is not None:
                 cluster.close()
         finally:
-            if cluster is not None:
-                _reap(processes)
+            _reap(processes)
 
 
-def _child_processes() -> list:
-    """This process's children (the local cluster's worker processes, once it is up)."""
+def _worker_processes(cluster) -> list:
+    """The worker processes of a local cluster (none for a remote scheduler), as they are now."""
     import psutil  # a dependency of distributed
 
-    return psutil.Process().children(recursive=True)
+    processes = []
+    for nanny in getattr(cluster, "workers", {}).values():
+        pid = getattr(getattr(nanny, "process", None), "pid", None)
+        if pid is not None:
+            with suppress(psutil.Error):
+                processes.append(psutil.Process(pid))
+    return processes
 
 
 def _reap(processes: list, timeout: float = SHUTDOWN_TIMEOUT) -> list:
