@@ -220,6 +220,7 @@ X8, NU4, TAU4 = np.zeros(8), np.zeros(4), np.zeros(4)
 
 #: public callable -> cases (arguments, expected field, expected type).  Each case gives the
 #: call one wrong argument; the others are valid.
+REMUS6 = auvsim.model6(auvsim.load_vehicle6("remus100"))
 API_CASES = {
     "mass_matrix": [((None,), {}, "v", ConfigTypeError), (("vu2023",), {}, "v", ConfigTypeError)],
     "coriolis_matrix": [((V, [1, 2, 3]), {}, "nu", ConfigError), ((None, NU4), {}, "v", ConfigTypeError)],
@@ -243,6 +244,14 @@ API_CASES = {
     "load_scenario": [((None,), {}, "scenario", ConfigTypeError)],
     "scenario_to_toml": [((None,), {}, "s", ConfigTypeError)],
     "load_vehicle": [((3.5,), {}, "vehicle", ConfigTypeError)],
+    "load_vehicle6": [((3.5,), {}, "vehicle", ConfigTypeError), (("remus10",), {}, "vehicle", ConfigError)],
+    "Vehicle6": [((), {"m": "heavy", "r_g": (0, 0, 0), "inertia": ((1, 0, 0), (0, 1, 0), (0, 0, 1)), "W": 0, "B": 0},
+                  "m", ConfigTypeError)],
+    "model6": [((None,), {}, "vehicle", ConfigTypeError)],
+    "rhs6": [((0.0, np.zeros(8), np.zeros(6), REMUS6), {}, "x", ConfigError),
+             ((0.0, np.zeros(12), [1, 2], REMUS6), {}, "tau", ConfigError),
+             ((0.0, np.zeros(12), np.zeros(6), None), {}, "model", ConfigTypeError),
+             ((0.0, np.zeros(12), np.zeros(6), REMUS6), {"current": "east"}, "current", ConfigTypeError)],
     "vehicle_to_toml": [((None,), {}, "vehicle", ConfigTypeError), ((V,), {"convention": 1}, "convention",
                                                                      ConfigTypeError)],
     "Vehicle": [((), {**V.parameters(), "m": "heavy"}, "m", ConfigTypeError)],
@@ -278,7 +287,7 @@ NOT_CHECKED = {
     "ConfigError", "ConfigTypeError", "SingularMatrixError", "KernelBuildError", "EngineFallbackWarning",
     "CONTROLLERS", "TRAJECTORIES", "DOF", "STATE_NAMES",
     "Reference", "SimulationResult", "PaperPlantOutput", "RollPitchCoefficients", "CheckReport", "Linearization",
-    "Trajectory", "scenario_presets", "vehicle_presets",
+    "Trajectory", "scenario_presets", "vehicle_presets", "vehicle6_presets",
     "rigid_body_forces", "roll_pitch_coefficients", "roll_pitch_rates",
 }
 

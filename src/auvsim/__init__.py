@@ -35,6 +35,8 @@ from auvsim.guidance.trajectories import (
     trajectory_from_dict,
 )
 from auvsim.vehicles.parameters import Vehicle, load_vehicle, vehicle_presets, vehicle_to_toml
+from auvsim.vehicles.body6 import Vehicle6, load_vehicle6, vehicle6_presets
+from auvsim.vehicles.model6 import model6, rhs6
 from auvsim.control import CONTROLLERS, Reference
 from auvsim.simulation.scenario import Scenario
 from auvsim.simulation.scenario_file import load_scenario, scenario_presets, scenario_to_toml
@@ -106,4 +108,9 @@ __all__ = [
     "FigureEightTrajectory",
     "LineTrajectory",
     "WaypointTrajectory",
+    "Vehicle6",
+    "load_vehicle6",
+    "vehicle6_presets",
+    "model6",
+    "rhs6",
 ]

@@ -171,9 +171,10 @@ class CheckReport:
 
     def format(self) -> str:
         """The report as readable text, one line per finding."""
-        env = ", ".join(f"|{d}| <= {_g(s)} {STATE_UNITS[d]}" for d, s in self.envelope.items())
+        env = ", ".join(f"|{d}| <= {_g(s)} {STATE_UNITS.get(d, 'rad/s')}" for d, s in self.envelope.items())
+        split = f"actuated {', '.join(self.actuated)}" if self.actuated else "6-DOF"
         lines = [
-            f"vehicle {self.vehicle}: actuated {', '.join(self.actuated)}; "
+            f"vehicle {self.vehicle}: {split}; "
             f"damping envelope {env}; surge speed {_g(self.surge_speed)} m/s",
         ]
         width = max(len(f.code) for f in self.findings)

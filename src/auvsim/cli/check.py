@@ -20,16 +20,19 @@ def add_parser(sub) -> argparse.ArgumentParser:
         description=(
             "Check M = M^T > 0, M22 and M_bar for the actuated split, D(nu) > 0 over a velocity "
             "envelope (|u| <= 2 m/s, |v|, |w| <= 1 m/s, |r| <= 1 rad/s), C(nu) skew-symmetric, and "
-            "the open-loop eigenvalues at rest and at a steady surge speed."
+            "the open-loop eigenvalues at rest and at a steady surge speed.  For a 6-DOF vehicle "
+            "(remus100, or a file with dof = 6): M, C, damping power, static stability, net buoyancy "
+            "and the open-loop eigenvalues at rest and at cruise."
         ),
     )
-    p.add_argument("vehicle", metavar="VEHICLE", help="vehicle preset name (e.g. vu2023) or path to a TOML file")
+    p.add_argument("vehicle", metavar="VEHICLE",
+                   help="vehicle preset name (vu2023, or the 6-DOF remus100) or path to a TOML file")
     p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
     p.add_argument("--strict", action="store_true", help="exit 1 when any finding is a warning")
     p.add_argument("--actuated", default="u,v", metavar="DOFS",
                    help="comma-separated actuated DOF among u, v, w, r (default: u,v)")
-    p.add_argument("--surge-speed", type=float, default=1.0, metavar="U0",
-                   help="surge speed of the second linearisation [m/s] (default: 1.0)")
+    p.add_argument("--surge-speed", type=float, default=None, metavar="U0",
+                   help="surge speed of the second linearisation [m/s] (default: 1.0; 1.5 for a 6-DOF vehicle)")
     return p
 
 
@@ -41,9 +44,26 @@ def run(args: argparse.Namespace) -> int:
     from auvsim.core.errors import ConfigError
     from auvsim.cli import EXIT_OK, EXIT_WARN, in_flags
 
+    from auvsim.vehicles.body6 import is_vehicle6
+
     try:
-        report = check_vehicle(args.vehicle, actuated=args.actuated, surge_speed=args.surge_speed)
+        if is_vehicle6(args.vehicle):  # a 6-DOF vehicle has no actuated split to check
+            from auvsim.analysis.check6 import check_vehicle6
+
+            speed = 1.5 if args.surge_speed is None else args.surge_speed
+            report = check_vehicle6(args.vehicle, surge_speed=speed)
+        else:
+            speed = 1.0 if args.surge_speed is None else args.surge_speed
+            report = check_vehicle(args.vehicle, actuated=args.actuated, surge_speed=speed)
     except ConfigError as exc:
+        if str(exc).startswith("unknown vehicle "):  # name the 6-DOF presets too
+            from auvsim.core.errors import suggest
+            from auvsim.vehicles import parameters
+            from auvsim.vehicles.body6 import vehicle6_presets
+
+            four, six = parameters.vehicle_presets(), vehicle6_presets()
+            raise ConfigError(f"unknown vehicle '{args.vehicle}'{suggest(str(args.vehicle), four + six)}; presets: "
+                              f"{', '.join(four)}; 6-DOF: {', '.join(six)}", field="vehicle") from None
         raise in_flags(exc, {"actuated": "--actuated", "surge_speed": "--surge-speed"}) from None
     if args.json:
         print(json.dumps(report.to_dict(), indent=2, allow_nan=False))

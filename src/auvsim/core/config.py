@@ -106,16 +106,19 @@ def preset_names(kind: str) -> list[str]:
     )
 
 
-def resolve_preset(name_or_path: str | Path, kind: str) -> Path:
+def resolve_preset(name_or_path: str | Path, kind: str, label: str | None = None) -> Path:
     """Map a preset name or a file path to a readable path.
 
     A string that names a shipped preset wins; anything else is taken as a
     path.  An unknown name that is not a file raises with a suggestion.
+    ``label`` names one item of the kind in messages (default: ``kind`` without its last letter).
     """
+    what = label or kind[:-1]
+    field = what.split()[-1]  # "6-DOF vehicle" -> the field "vehicle"
     if not isinstance(name_or_path, (str, Path)):
         raise ConfigTypeError(
-            f"{kind[:-1]} must be a preset name or a path, got {type(name_or_path).__name__}",
-            field=kind[:-1],
+            f"{what} must be a preset name or a path, got {type(name_or_path).__name__}",
+            field=field,
         )
     names = preset_names(kind)
     text = str(name_or_path)
@@ -127,18 +130,18 @@ def resolve_preset(name_or_path: str | Path, kind: str) -> Path:
     except (FileNotFoundError, NotADirectoryError):  # a misspelt preset or a missing file, below
         mode = None
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}", field=kind[:-1]) from None
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}", field=field) from None
     except ValueError:  # an embedded NUL character
-        raise ConfigError(f"{text!r}: not a valid file name", field=kind[:-1]) from None
+        raise ConfigError(f"{text!r}: not a valid file name", field=field) from None
     if mode is not None:
         if stat.S_ISREG(mode):
             return path
-        raise ConfigError(f"{path}: {_what_it_is(mode)}", field=kind[:-1])
+        raise ConfigError(f"{path}: {_what_it_is(mode)}", field=field)
     if path.suffix == ".toml" or "/" in text or "\\" in text:
-        raise ConfigError(f"{path}: no such file", field=kind[:-1])
+        raise ConfigError(f"{path}: no such file", field=field)
     raise ConfigError(
-        f"unknown {kind[:-1]} '{text}'{suggest(text, names)}; presets: {', '.join(names)}",
-        field=kind[:-1],
+        f"unknown {what} '{text}'{suggest(text, names)}; presets: {', '.join(names)}",
+        field=field,
     )
 
 
