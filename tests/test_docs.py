@@ -135,12 +135,14 @@ def run_python(block: Block, cwd: Path, scripts: Path) -> None:
 
 
 def load_toml(block: Block, cwd: Path) -> None:
-    from auvsim import load_scenario, load_vehicle
+    from auvsim import load_scenario, load_vehicle, load_vehicle6
 
     data = tomllib.loads(block.body)
     path = cwd / f"{block.path.stem}-{block.line}.toml"
     path.write_text(block.body, encoding="utf-8")
-    if "rigid_body" in data:
+    if data.get("dof") == 6:
+        load_vehicle6(path)
+    elif "rigid_body" in data:
         load_vehicle(path)
     elif "sweep" in data:
         from auvsim.sweep import load_study
