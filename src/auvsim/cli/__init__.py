@@ -48,6 +48,7 @@ COMMANDS: dict[str, str] = {
     "show": ".show",
     "analyze": ".analyze",
     "sweep": ".sweep",
+    "compare-models": ".compare_models",
 }
 
 

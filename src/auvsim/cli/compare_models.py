@@ -1,0 +1,59 @@
+"""``auvsim compare-models VEHICLE``: the 6-DOF model against its 4-DOF truncation, same closed loop.
+
+Prints, for each manoeuvre, the largest drift of position, heading, speeds and the 6-DOF roll and
+pitch, and writes ``comparison.csv`` and ``comparison.png`` to ``--out``.  Exit code 0, 1 when a run
+stopped early, 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Register the ``compare-models`` sub-command."""
+    p = sub.add_parser(
+        "compare-models",
+        help="run a 6-DOF vehicle and its 4-DOF truncation through the same manoeuvres and report the drift",
+        description=("Run the 6-DOF model and its truncation (roll and pitch held at zero) through a straight "
+                     "run, a steady turn and a depth change under the same closed loop, and report how far "
+                     "their positions, headings and speeds drift apart (docs/six_dof.md)."),
+    )
+    p.add_argument("vehicle", metavar="VEHICLE", help="6-DOF vehicle preset (remus100) or file with dof = 6")
+    p.add_argument("--manoeuvre", action="append", metavar="NAME",
+                   help="straight, turn or depth (repeat for several; default: all three)")
+    p.add_argument("--duration", type=float, default=120.0, help="length of each run [s] (default 120)")
+    p.add_argument("--speed", type=float, default=1.5, help="surge speed [m/s] (default 1.5)")
+    p.add_argument("--turn-rate", type=float, default=0.05, help="heading rate of the turn [rad/s] (default 0.05)")
+    p.add_argument("--depth-change", type=float, default=10.0, help="depth step [m] (default 10)")
+    p.add_argument("--out", default=None, help="output directory (default: compare-VEHICLE)")
+    p.add_argument("--force", action="store_true", help="write into a directory that holds other files")
+    p.add_argument("--no-figures", action="store_true", help="skip comparison.png")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the comparisons, print the table, write the files; return the exit code."""
+    from pathlib import Path
+
+    from auvsim.analysis.compare_models import DRIFT_NAMES, MANOEUVRES, compare_models
+    from auvsim.cli import EXIT_OK, EXIT_WARN
+    from auvsim.io.comparison import write_comparison
+    from auvsim.vehicles.body6 import load_vehicle6
+
+    vehicle = load_vehicle6(args.vehicle)
+    names = args.manoeuvre or list(MANOEUVRES)
+    runs = [compare_models(vehicle, manoeuvre=m, duration=args.duration, speed=args.speed,
+                           turn_rate=args.turn_rate, depth_change=args.depth_change) for m in names]
+    out = Path(args.out) if args.out is not None else Path(f"compare-{vehicle.name}")
+    written = write_comparison(runs, out, force=args.force, figure=not args.no_figures)
+    print(f"{vehicle.name}: largest drift of the 4-DOF truncation from the 6-DOF model over {args.duration:g} s")
+    print("  " + "manoeuvre".ljust(10) + "".join(f"{k} [{u}]".rjust(14) for k, u in DRIFT_NAMES.items()))
+    for r in runs:
+        worst = r.worst()
+        print("  " + r.manoeuvre.ljust(10) + "".join(f"{worst[k]:14.4g}" for k in DRIFT_NAMES)
+              + ("" if r.success else f"   ({r.message})"))
+    print(f"wrote {', '.join(str(p) for p in written)}")
+    return EXIT_OK if all(r.success for r in runs) else EXIT_WARN

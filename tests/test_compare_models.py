@@ -1,0 +1,66 @@
+"""The 6-DOF model against its truncation under one closed loop (auvsim.analysis.compare_models)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from auvsim.analysis.compare_models import compare_models
+from auvsim.cli import main
+from auvsim.core.errors import ConfigError
+from auvsim.vehicles.body6 import load_vehicle6
+
+REMUS = load_vehicle6("remus100")
+
+
+@pytest.mark.parametrize("manoeuvre", ["straight", "turn"])
+def test_a_vehicle_with_nothing_out_of_the_plane_gives_the_same_run(manoeuvre):
+    """Neutral, centre of gravity at the origin: nothing drives roll or pitch, so the 6-DOF run stays in
+    the plane and equals the truncated one up to the two integrations' tolerance (their step sizes differ)."""
+    c = compare_models(REMUS.replace(B=REMUS.W, r_g=(0.0, 0.0, 0.0)), manoeuvre=manoeuvre, duration=60.0)
+    assert c.success and np.all(c.drift["roll"] == 0.0) and np.all(c.drift["pitch"] == 0.0)
+    assert c.worst()["position"] < 1e-4 and c.worst()["heading"] < 1e-4
+
+
+def test_remus100_drifts_most_in_a_depth_change():
+    """The numbers of docs/six_dof.md (largest drift over 120 s)."""
+    worst = {m: compare_models(REMUS, manoeuvre=m, duration=120.0).worst() for m in ("straight", "turn", "depth")}
+    assert worst["straight"]["position"] == pytest.approx(0.027, abs=0.002)
+    assert worst["turn"]["roll"] == pytest.approx(0.011, abs=0.001)
+    assert worst["depth"]["position"] == pytest.approx(1.41, abs=0.02)
+    assert worst["depth"]["pitch"] == pytest.approx(0.14, abs=0.005)
+    # the runs reach their targets: the turn turns at 0.05 rad/s, the depth change reaches 10 m
+    turn = compare_models(REMUS, manoeuvre="turn", duration=120.0)
+    assert turn.x6[-1, 11] == pytest.approx(0.05, abs=1e-3) and turn.x4[-1, 7] == pytest.approx(0.05, abs=1e-3)
+    depth = compare_models(REMUS, manoeuvre="depth", duration=120.0)
+    assert depth.x6[-1, 2] == pytest.approx(10.0, abs=0.5) and depth.x4[-1, 2] == pytest.approx(10.0, abs=0.5)
+
+
+def test_a_pitch_hold_too_weak_for_the_munk_moment_ends_the_run_with_a_message():
+    c = compare_models(REMUS, manoeuvre="straight", duration=120.0, gains={"k_theta": 10.0, "k_q": 5.0})
+    assert not c.success and "reached 80 deg of pitch" in c.message and c.t[-1] < 120.0
+
+
+@pytest.mark.parametrize("kwargs, field", [({"manoeuvre": "loop"}, "manoeuvre"), ({"duration": 1e5}, "duration"),
+                                           ({"dt_out": 1e-6}, "dt_out"), ({"gains": {"k_x": 1.0}}, "gains.k_x"),
+                                           ({"speed": -1.0}, "speed")])
+def test_bad_options_are_named(kwargs, field):
+    with pytest.raises(ConfigError) as info:
+        compare_models(REMUS, **kwargs)
+    assert info.value.field == field
+
+
+def test_the_cli_writes_the_data_before_the_figure_and_keeps_foreign_files(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    assert main(["compare-models", "remus100", "--manoeuvre", "straight", "--duration", "20", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "straight" in text and "wrote" in text
+    assert sorted(p.name for p in out.iterdir()) == ["comparison.csv", "comparison.png"]
+    rows = (out / "comparison.csv").read_text().splitlines()
+    assert rows[0].startswith("manoeuvre,t,position_drift [m]") and len(rows) == 1 + 41
+    (out / "notes.txt").write_text("mine")
+    assert main(["compare-models", "remus100", "--manoeuvre", "straight", "--duration", "20", "--out", str(out)]) == 2
+    assert "holds files auvsim did not write (notes.txt)" in capsys.readouterr().err
+    assert (out / "notes.txt").read_text() == "mine"
+    assert main(["compare-models", "vu2023", "--out", str(tmp_path / "x")]) == 2
+    assert "unknown 6-DOF vehicle 'vu2023'" in capsys.readouterr().err
