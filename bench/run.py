@@ -38,6 +38,9 @@ from auvsim.vehicles.model import Plant
 from auvsim.vehicles.partition import partition
 from auvsim.simulation.limits import DIVERGENCE_LIMITS
 from auvsim.vehicles.state import STATE_NAMES
+from auvsim.simulation.six_dof import LinearFeedback6, simulate6
+from auvsim.vehicles.body6 import load_vehicle6
+from auvsim.vehicles.model6 import model6
 
 HERE = Path(__file__).resolve().parent
 C_SOURCE = HERE / "c" / "canonical.c"
@@ -111,6 +114,15 @@ def batch_scenarios(n: int, steps: int, record_every: int) -> list:
             for k in range(n)]
 
 
+def six_dof_case():
+    """REMUS 100 at 1.5 m/s turning at 0.05 rad/s under surge, heading, depth and pitch feedback."""
+    K = np.zeros((6, 12))
+    K[0, 6], K[5, 5], K[5, 11], K[2, 2], K[2, 8], K[4, 4], K[4, 10] = 20, 100, 40, 30, 40, 300, 60
+    law = LinearFeedback6(tau0=(1.62 * 1.5 ** 2, 0, 0, 0, 0, 0), K=K, x_ref=(0,) * 6 + (1.5,) + (0,) * 5,
+                          x_ref_rate=(0,) * 5 + (0.05,) + (0,) * 6)
+    return model6(load_vehicle6("remus100")), np.r_[np.zeros(6), 1.5, np.zeros(5)], law
+
+
 def end_to_end(cache_dir: Path, out_dir: Path) -> float:
     """Wall time [s] of ``auvsim simulate paper-circle-2d`` (figures on) with NUMBA_CACHE_DIR=cache_dir."""
     exe = shutil.which("auvsim")
@@ -144,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
           f"history every {args.record_every} steps; best of {args.repeat}")
     s = canonical(args.steps, args.record_every)
     simulate_compiled(s.replace(duration=1.0))  # load the kernel (compiles it if the cache is empty)
+    m6, x6, law6 = six_dof_case()
+    six_compile, _ = timed(simulate6, m6, x6, 0.01, 0.01, law6)  # the 6-DOF engine is compiled on first use
 
     results: dict[str, float] = {}
     executables = build_c()
@@ -158,6 +172,8 @@ def main(argv: list[str] | None = None) -> int:
                 best[name] = min(best.get(name, run), run)
             seconds, r = timed(simulate, s)
             best["compiled"] = min(best.get("compiled", (np.inf,)), (seconds, r.eta[-1, 0], r.eta[-1, 1]))
+            sec6, r6 = timed(simulate6, m6, x6, args.steps * 0.01, 0.01, law6, record_every=args.record_every)
+            best["compiled-6dof"] = min(best.get("compiled-6dof", (np.inf,)), (sec6, r6.x[-1, 0], r6.x[-1, 1]))
             seconds, rs = timed(simulate_batch, batch, workers=workers)
             best["batch"] = min(best.get("batch", (np.inf,)), (seconds, rs[0].eta[-1, 0], rs[0].eta[-1, 1]))
         ref_s = s.replace(duration=args.reference_steps * s.dt, path="reference")
@@ -171,6 +187,13 @@ def main(argv: list[str] | None = None) -> int:
           f"steps; its final state equals the compiled path's after {args.reference_steps} steps: "
           f"{bool(np.array_equal(ref.x[-1], check.x[-1]))}")
     print(line("compiled", args.steps, *best["compiled"]))
+    print(line("compiled-6dof", args.steps, *best["compiled-6dof"]))
+    ref6_steps = max(1, args.reference_steps // 10)
+    sec6, _ = timed(simulate6, m6, x6, ref6_steps * 0.01, 0.01, law6, record_every=args.record_every, path="reference")
+    print(f"path=reference-6dof steps={ref6_steps} seconds={sec6:.4f} steps_per_second={ref6_steps / sec6:.0f}")
+    print(f"ratio_6dof_to_4dof={best['compiled'][0] / best['compiled-6dof'][0]:.3f}  # compiled 6-DOF steps/s "
+          f"(REMUS 100, 18 terms, linear feedback) over the compiled 4-DOF canonical case; 6-DOF compile "
+          f"{six_compile:.1f} s on first use")
     total = args.batch * (args.batch_steps)
     print(line("batch", total, *best["batch"]))
 

@@ -248,6 +248,10 @@ API_CASES = {
     "Vehicle6": [((), {"m": "heavy", "r_g": (0, 0, 0), "inertia": ((1, 0, 0), (0, 1, 0), (0, 0, 1)), "W": 0, "B": 0},
                   "m", ConfigTypeError)],
     "model6": [((None,), {}, "vehicle", ConfigTypeError)],
+    "simulate6": [((REMUS6, np.zeros(12), 1.0), {"dt": -1.0}, "dt", ConfigError),
+                  ((None, np.zeros(12), 1.0), {}, "model", ConfigTypeError)],
+    "simulate6_batch": [((REMUS6, [np.zeros(12)], 1.0), {"workers": 0}, "workers", ConfigError)],
+    "LinearFeedback6": [((), {"tau0": (1, 2)}, "tau0", ConfigError)],
     "rhs6": [((0.0, np.zeros(8), np.zeros(6), REMUS6), {}, "x", ConfigError),
              ((0.0, np.zeros(12), [1, 2], REMUS6), {}, "tau", ConfigError),
              ((0.0, np.zeros(12), np.zeros(6), None), {}, "model", ConfigTypeError),
@@ -286,7 +290,7 @@ API_CASES = {
 NOT_CHECKED = {
     "ConfigError", "ConfigTypeError", "SingularMatrixError", "KernelBuildError", "EngineFallbackWarning",
     "CONTROLLERS", "TRAJECTORIES", "DOF", "STATE_NAMES",
-    "Reference", "SimulationResult", "PaperPlantOutput", "RollPitchCoefficients", "CheckReport", "Linearization",
+    "Reference", "SimulationResult", "PaperPlantOutput", "RollPitchCoefficients", "Run6", "CheckReport", "Linearization",
     "Trajectory", "scenario_presets", "vehicle_presets", "vehicle6_presets",
     "rigid_body_forces", "roll_pitch_coefficients", "roll_pitch_rates",
 }

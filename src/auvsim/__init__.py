@@ -37,6 +37,7 @@ from auvsim.guidance.trajectories import (
 from auvsim.vehicles.parameters import Vehicle, load_vehicle, vehicle_presets, vehicle_to_toml
 from auvsim.vehicles.body6 import Vehicle6, load_vehicle6, vehicle6_presets
 from auvsim.vehicles.model6 import model6, rhs6
+from auvsim.simulation.six_dof import LinearFeedback6, Run6, simulate6, simulate6_batch
 from auvsim.control import CONTROLLERS, Reference
 from auvsim.simulation.scenario import Scenario
 from auvsim.simulation.scenario_file import load_scenario, scenario_presets, scenario_to_toml
@@ -113,4 +114,8 @@ __all__ = [
     "vehicle6_presets",
     "model6",
     "rhs6",
+    "LinearFeedback6",
+    "Run6",
+    "simulate6",
+    "simulate6_batch",
 ]

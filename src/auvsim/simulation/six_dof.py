@@ -1,0 +1,273 @@
+"""Simulation of a 6-DOF vehicle: RK4 on the model kernel, on the reference and the compiled engine.
+
+:func:`simulate6` integrates :func:`auvsim.vehicles.kernels6.rhs6_kernel` with the classical
+fourth-order Runge-Kutta method at a fixed step under a linear state-feedback law
+(:class:`LinearFeedback6`, which a constant force is a special case of), in a constant current.
+Both engines run the same kernels: ``path="reference"`` calls them as plain Python,
+``path="compiled"`` (the default) compiles them with Numba.  Every run stops at the divergence
+envelope (:data:`ENVELOPE6`) or where the Euler angles become singular, and says so in its result;
+:func:`simulate6_batch` runs many on a pool of threads, a failure being one row of the results.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+
+from auvsim.core.config import as_array, as_float
+from auvsim.core.errors import ConfigError, ConfigTypeError
+from auvsim.core.kernels import block_layout, compiled, kernel
+from auvsim.simulation.limits import DIVERGENCE_LIMITS
+from auvsim.vehicles.kernels6 import WORK6, pack_model6, rhs6_kernel
+from auvsim.vehicles.model6 import MAX_PITCH, STATE6_NAMES, Model6
+
+__all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "ENVELOPE6", "MAX_STEPS6", "MAX_RECORDS6",
+           "PATHS6"]
+
+#: Largest |state| per component before a run is stopped as diverged (the 4-DOF limits, and the same
+#: bound for roll and pitch rates; pitch stops earlier, at the Euler angles' MAX_PITCH).
+ENVELOPE6 = MappingProxyType({**{k: DIVERGENCE_LIMITS[k] for k in ("x", "y", "z", "psi", "u", "v", "w", "r")},
+                              "phi": DIVERGENCE_LIMITS["psi"], "theta": MAX_PITCH,
+                              "p": DIVERGENCE_LIMITS["r"], "q": DIVERGENCE_LIMITS["r"]})
+#: Most steps of one run, and most recorded samples.
+MAX_STEPS6 = 10**9
+MAX_RECORDS6 = 10**7
+#: The engines, by name.
+PATHS6 = ("compiled", "reference")
+LAW6 = block_layout(tau0=6, K=72, x_ref=12, x_ref_rate=12)
+_TAU0, _K, _XREF, _XRATE = LAW6["tau0"], LAW6["K"], LAW6["x_ref"], LAW6["x_ref_rate"]
+_STATUS = {0: "the run reached its end", 1: "pitch beyond the Euler angles' limit of +-89 deg",
+           2: "the state left the divergence envelope"}
+
+
+@dataclass(frozen=True)
+class LinearFeedback6:
+    """``tau = tau0 + K (x_ref(t) - x)`` with ``x_ref(t) = x_ref + x_ref_rate t``, the heading error wrapped.
+
+    Attributes
+    ----------
+    tau0 : 6 floats
+        Feed-forward force and moment [N, N m].
+    K : 6 x 12 floats
+        Feedback gains (zero: a constant force).
+    x_ref, x_ref_rate : 12 floats
+        Reference state at t = 0 and its rate (``x_ref_rate[5]`` turns the heading).
+    """
+
+    tau0: tuple = (0.0,) * 6
+    K: tuple = ((0.0,) * 12,) * 6
+    x_ref: tuple = (0.0,) * 12
+    x_ref_rate: tuple = (0.0,) * 12
+
+    def __post_init__(self):
+        for name, shape in (("tau0", (6,)), ("K", (6, 12)), ("x_ref", (12,)), ("x_ref_rate", (12,))):
+            object.__setattr__(self, name, tuple(map(tuple, a)) if (a := as_array(getattr(self, name), name, shape)).ndim
+                               == 2 else tuple(a.tolist()))
+
+    def pack(self) -> np.ndarray:
+        return np.concatenate([self.tau0, np.ravel(self.K), self.x_ref, self.x_ref_rate])
+
+
+@kernel
+def linear_feedback(q, t, x, tau, e):
+    """``tau = tau0 + K (x_ref + rate t - x)`` into ``tau[0:6]``, the heading error wrapped to [-pi, pi).
+
+    ``e`` is scratch for the 12 errors.
+    """
+    for j in range(12):
+        e[j] = q[_XREF + j] + q[_XRATE + j] * t - x[j]
+    e[5] = (e[5] + math.pi) % (2.0 * math.pi) - math.pi
+    for i in range(6):
+        s = q[_TAU0 + i]
+        for j in range(12):
+            s += q[_K + 12 * i + j] * e[j]
+        tau[i] = s
+
+
+@kernel
+def integrate6(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
+    """RK4 from ``x0`` for ``n_steps``; every ``record_every`` steps a row ``[t, x, tau]`` into ``records``.
+
+    ``w`` is scratch: 12 x 6 for the state and the stages, 6 for tau, 12 for the law's errors, then
+    the model's work slots.
+    Returns ``(status, steps)``: 0 done, 1 pitch singular, 2 outside ``limits``.
+    """
+    X = w[0:12]
+    S = w[12:24]
+    k1 = w[24:36]
+    k2 = w[36:48]
+    k3 = w[48:60]
+    k4 = w[60:72]
+    tau = w[72:78]
+    e = w[78:90]
+    scratch = w[90:]
+    for i in range(12):
+        X[i] = x0[i]
+    linear_feedback(q, 0.0, X, tau, e)
+    records[0, 0] = 0.0
+    for i in range(12):
+        records[0, 1 + i] = X[i]
+    for i in range(6):
+        records[0, 13 + i] = tau[i]
+    row = 1
+    for n in range(n_steps):
+        t = n * dt
+        linear_feedback(q, t, X, tau, e)
+        if rhs6_kernel(p, X, tau, Vc, k1, scratch) != 0:
+            return 1, n
+        for i in range(12):
+            S[i] = X[i] + 0.5 * dt * k1[i]
+        linear_feedback(q, t + 0.5 * dt, S, tau, e)
+        if rhs6_kernel(p, S, tau, Vc, k2, scratch) != 0:
+            return 1, n
+        for i in range(12):
+            S[i] = X[i] + 0.5 * dt * k2[i]
+        linear_feedback(q, t + 0.5 * dt, S, tau, e)
+        if rhs6_kernel(p, S, tau, Vc, k3, scratch) != 0:
+            return 1, n
+        for i in range(12):
+            S[i] = X[i] + dt * k3[i]
+        linear_feedback(q, t + dt, S, tau, e)
+        if rhs6_kernel(p, S, tau, Vc, k4, scratch) != 0:
+            return 1, n
+        for i in range(12):
+            X[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        for i in range(12):
+            if not abs(X[i]) <= limits[i]:
+                return 2, n + 1
+        if (n + 1) % record_every == 0:
+            linear_feedback(q, t + dt, X, tau, e)
+            records[row, 0] = (n + 1) * dt
+            for i in range(12):
+                records[row, 1 + i] = X[i]
+            for i in range(6):
+                records[row, 13 + i] = tau[i]
+            row += 1
+    return 0, n_steps
+
+
+_ENGINE: list = []
+
+
+def _compiled_engine():
+    """``integrate6`` compiled, releasing the GIL (built on first use, about 10 s)."""
+    if not _ENGINE:
+        from numba import njit
+
+        step = compiled(integrate6)
+
+        @njit(nogil=True)
+        def run(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
+            return step(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w)
+
+        _ENGINE.append(run)
+    return _ENGINE[0]
+
+
+@dataclass(frozen=True)
+class Run6:
+    """A 6-DOF run: recorded times, states and forces, with a status.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+    x : ndarray, shape (n, 12)
+        States, columns :data:`labels`.
+    tau : ndarray, shape (n, 6)
+        Forces and moments of the law at the recorded times [N, N m].
+    success : bool
+    status : int
+        0 done, 1 pitch beyond the Euler angles' limit, 2 outside the divergence envelope.
+    message : str
+    path : str
+    labels : tuple of str
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    tau: np.ndarray
+    success: bool
+    status: int
+    message: str
+    path: str
+    labels: tuple = field(default=STATE6_NAMES)
+
+
+def _prepare(model, x0, duration, dt, law, current, record_every, path):
+    if not isinstance(model, Model6):
+        raise ConfigTypeError(f"model must be a Model6 (auvsim.model6(vehicle)), got {type(model).__name__}",
+                              field="model")
+    if path not in PATHS6:
+        raise ConfigError(f"path must be one of {', '.join(PATHS6)}, got {path!r}", field="path")
+    law = LinearFeedback6() if law is None else law
+    if not isinstance(law, LinearFeedback6):
+        raise ConfigTypeError(f"law must be a LinearFeedback6, got {type(law).__name__}", field="law")
+    x0 = as_array(x0, "x0", (12,))
+    duration = as_float(duration, "duration", positive=True)
+    dt = as_float(dt, "dt", positive=True)
+    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
+        raise ConfigError(f"record_every must be a positive integer, got {record_every!r}", field="record_every")
+    n_steps = int(round(duration / dt))
+    if n_steps < 1 or n_steps > MAX_STEPS6:
+        raise ConfigError(f"duration / dt = {duration / dt:.4g} steps; between 1 and {MAX_STEPS6:g}", field="dt")
+    n_rows = n_steps // int(record_every) + 1
+    if n_rows > MAX_RECORDS6:
+        raise ConfigError(f"{n_rows} recorded samples; at most {MAX_RECORDS6:g} (raise record_every)",
+                          field="record_every")
+    limits = np.array([ENVELOPE6[k] for k in STATE6_NAMES])
+    return (pack_model6(model), law.pack(), as_array(current, "current", (3,)), x0, dt, n_steps, int(record_every),
+            np.full((n_rows, 19), np.nan), limits, np.zeros(90 + WORK6))
+
+
+def _finish(args, status, steps, path):
+    records, dt, record_every = args[7], args[4], args[6]
+    n = steps // record_every + 1 if status == 0 else max(1, steps // record_every + 1)
+    rows = records[:n]
+    rows = rows[~np.isnan(rows[:, 0])]
+    message = _STATUS[int(status)] + ("" if status == 0 else f" at t = {steps * dt:.6g} s")
+    return Run6(t=rows[:, 0].copy(), x=rows[:, 1:13].copy(), tau=rows[:, 13:19].copy(), success=status == 0,
+                status=int(status), message=message, path=path)
+
+
+def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearFeedback6 | None = None,
+              current=(0.0, 0.0, 0.0), record_every: int = 1, path: str = "compiled") -> Run6:
+    """Integrate the 6-DOF model (module docstring).
+
+    Parameters
+    ----------
+    model : Model6
+        From :func:`auvsim.model6`.
+    x0 : array_like, shape (12,)
+        Initial ``[eta, nu]``.
+    duration, dt : float
+        Length of the run and RK4 step [s].
+    law : LinearFeedback6, optional
+        The forces; default none.
+    current : array_like, shape (3,)
+        Constant earth-fixed current [m/s].
+    record_every : int
+        Keep every that many steps (the last step is kept when it falls on one).
+    path : {"compiled", "reference"}
+    """
+    args = _prepare(model, x0, duration, dt, law, current, record_every, path)
+    run = _compiled_engine() if path == "compiled" else integrate6
+    status, steps = run(*args)
+    return _finish(args, status, steps, path)
+
+
+def simulate6_batch(model: Model6, x0s: Sequence, duration: float, dt: float = 0.01,
+                    law: LinearFeedback6 | None = None, current=(0.0, 0.0, 0.0), record_every: int = 1,
+                    workers: int = 2) -> list[Run6]:
+    """:func:`simulate6` of each initial state in ``x0s`` on the compiled engine, ``workers`` threads at once."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
+        raise ConfigError(f"workers must be an integer from 1 to 256, got {workers!r}", field="workers")
+    prepared = [_prepare(model, x0, duration, dt, law, current, record_every, "compiled") for x0 in x0s]
+    engine = _compiled_engine()
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        outcomes = list(pool.map(lambda a: engine(*a), prepared))
+    return [_finish(a, status, steps, "compiled") for a, (status, steps) in zip(prepared, outcomes)]
