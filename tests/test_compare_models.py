@@ -64,3 +64,12 @@ def test_the_cli_writes_the_data_before_the_figure_and_keeps_foreign_files(tmp_p
     assert (out / "notes.txt").read_text() == "mine"
     assert main(["compare-models", "vu2023", "--out", str(tmp_path / "x")]) == 2
     assert "unknown 6-DOF vehicle 'vu2023'" in capsys.readouterr().err
+
+
+def test_the_paper_s_rates_say_nothing_about_remus_roll_and_pitch():
+    """docs/reduction.md: straight and in the depth change Eq. (5)-(8) give p = q = 0 while the 6-DOF body
+    pitches; in the turn they are undefined or demand rates far beyond the 6-DOF body's."""
+    straight = compare_models(REMUS, manoeuvre="depth", duration=60.0).paper_summary()
+    assert straight["paper_p_max"] == 0.0 and straight["paper_q_max"] == 0.0 and straight["q_max"] > 0.1
+    turn = compare_models(REMUS, manoeuvre="turn", duration=60.0).paper_summary()
+    assert turn["defined_share"] < 0.5 and turn["paper_q_max"] > 1000 * turn["q_max"]

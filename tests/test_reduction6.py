@@ -74,3 +74,29 @@ def test_the_truncated_remus_runs_with_its_lift_terms():
     sol = solve_ivp(lambda t, x: trunc.rhs(t, x, [3.86, 0.0, 0.0, 0.5]), (0, 20), np.r_[np.zeros(4), 1.54, 0, 0, 0],
                     method="DOP853", rtol=1e-10, atol=1e-10)
     assert sol.success and sol.y[3, -1] > 0.5 and abs(sol.y[5, -1]) > 0.01
+
+
+def test_the_paper_s_rates_make_the_rigid_body_roll_and_pitch_moments_vanish():
+    """Eq. (5)-(8) at a state where they are well posed (a vehicle with its centre of gravity off the axis):
+    with those p, q and p_dot = q_dot = 0, the K and M rows of Eq. (2) are zero (rigid_body_forces)."""
+    from auvsim.vehicles.reduction6 import PaperReduction
+    from auvsim.vehicles.rigid_body import rigid_body_forces
+
+    v6 = vehicle6_from_vehicle4(CONSISTENT.replace(zg=0.05))
+    paper = PaperReduction(v6)
+    x, tau = np.array([0, 0, 0, 0.2, 1.2, 0.1, 0.3, 0.2]), np.array([30.0, 5.0, -4.0, 2.0])
+    p, q = paper.rates(0.0, x, tau)
+    assert np.isfinite(p) and np.isfinite(q)
+    nu_dot = paper.rhs(0.0, x, tau)[4:]
+    np.testing.assert_array_equal(paper.rhs(0.0, x, tau), Truncation(v6).rhs(0.0, x, tau))
+    forces = rigid_body_forces(to_vehicle4(v6), [*x[4:7], p, q, x[7]], [*nu_dot[:3], 0.0, 0.0, nu_dot[3]])
+    np.testing.assert_allclose(forces[3:5], 0.0, atol=1e-12 * np.abs(forces).max())
+
+
+def test_the_paper_s_rates_are_undefined_for_remus_in_a_level_turn():
+    """Iyy = Izz and the centre of gravity on the vertical through the origin: with w = 0, Eq. (7)'s
+    determinant -(m z_g w)^2 vanishes, and no constant rates balance the heeling moment of the turn."""
+    from auvsim.vehicles.reduction6 import PaperReduction
+
+    p, q = PaperReduction(REMUS).rates(0.0, [0, 0, 0, 0, 1.5, 0.0, 0.0, 0.05], [3.6, 0.0, 0.0, 1.0])
+    assert np.isnan(p) and np.isnan(q)

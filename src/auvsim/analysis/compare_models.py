@@ -28,7 +28,7 @@ from auvsim.core.config import as_float, check_keys
 from auvsim.core.errors import ConfigError, unknown_name
 from auvsim.vehicles.body6 import Vehicle6, load_vehicle6
 from auvsim.vehicles.model6 import MAX_PITCH, model6, rhs6
-from auvsim.vehicles.reduction6 import Truncation
+from auvsim.vehicles.reduction6 import PaperReduction, Truncation
 
 __all__ = ["compare_models", "ModelComparison", "MANOEUVRES", "GAINS", "MAX_DURATION", "DRIFT_NAMES", "PITCH_STOP"]
 
@@ -66,6 +66,9 @@ class ModelComparison:
     drift : Mapping[str, ndarray]
         :data:`DRIFT_NAMES`: distance between the positions, heading difference (wrapped), speed and
         yaw-rate differences, and the 6-DOF roll and pitch that the truncation holds at zero.
+    paper_rates : ndarray, shape (n, 2)
+        The roll and pitch rates ``(p, q)`` that the paper's Eq. (5)-(8) imply along the truncated run
+        [rad/s], NaN where Eq. (7) is singular.
     success : bool
     message : str
     """
@@ -76,12 +79,20 @@ class ModelComparison:
     x6: np.ndarray
     x4: np.ndarray
     drift: Any
+    paper_rates: np.ndarray
     success: bool
     message: str
 
     def final(self) -> dict[str, float]:
         """The drift at the last time, by name."""
         return {k: float(v[-1]) for k, v in self.drift.items()}
+
+    def paper_summary(self) -> dict[str, float]:
+        """Share of times where Eq. (7) defines the paper's rates, their largest magnitudes, and the 6-DOF's."""
+        defined = np.isfinite(self.paper_rates[:, 0])
+        top = np.abs(self.paper_rates[defined]).max(axis=0) if defined.any() else np.array([math.nan, math.nan])
+        return {"defined_share": float(defined.mean()), "paper_p_max": float(top[0]), "paper_q_max": float(top[1]),
+                "p_max": float(np.abs(self.x6[:, 9]).max()), "q_max": float(np.abs(self.x6[:, 10]).max())}
 
     def worst(self) -> dict[str, float]:
         """The largest magnitude of each drift over the run."""
@@ -133,7 +144,7 @@ def compare_models(vehicle: Vehicle6 | str = "remus100", manoeuvre: str = "turn"
     rate_factor, depth_factor = MANOEUVRES[manoeuvre]
     r_d = rate_factor * as_float(turn_rate, "turn_rate", max_abs=1.0)
     z_d = depth_factor * as_float(depth_change, "depth_change", max_abs=1000.0)
-    model, trunc = model6(v6), Truncation(v6)
+    model, trunc, paper = model6(v6), Truncation(v6), PaperReduction(v6)
     X_ff = -sum(c for name, c in v6.hydrodynamics.items() if name == "X_uu") * speed * speed \
         - v6.hydrodynamics.get("X_u", 0.0) * speed
     g = dict(GAINS)
@@ -177,5 +188,8 @@ def compare_models(vehicle: Vehicle6 | str = "remus100", manoeuvre: str = "turn"
         "heading": _wrap(x6[:, 5] - x4[:, 3]),
         "u": x6[:, 6] - x4[:, 4], "v": x6[:, 7] - x4[:, 5], "w": x6[:, 8] - x4[:, 6], "r": x6[:, 11] - x4[:, 7],
         "roll": x6[:, 3], "pitch": x6[:, 4]})
+    rates = np.array([paper.rates(t, x, [X, 0.0, Z, N])
+                      for t, x in zip(s4.t[:n], x4)
+                      for X, Z, N in [_law(g, t, x[3], x[7], x[4], x[2], x[6], speed, r_d, z_d, X_ff)]]).reshape(n, 2)
     return ModelComparison(vehicle=v6.name, manoeuvre=manoeuvre, t=s6.t[:n], x6=x6, x4=x4, drift=drift,
-                           success=success, message=message)
+                           paper_rates=rates, success=success, message=message)

@@ -55,5 +55,11 @@ def run(args: argparse.Namespace) -> int:
         worst = r.worst()
         print("  " + r.manoeuvre.ljust(10) + "".join(f"{worst[k]:14.4g}" for k in DRIFT_NAMES)
               + ("" if r.success else f"   ({r.message})"))
+    print("the roll and pitch rates the paper's Eq. (5)-(8) imply along the truncated run, against the 6-DOF run's:")
+    for r in runs:
+        ps = r.paper_summary()
+        print(f"  {r.manoeuvre.ljust(10)}defined at {100 * ps['defined_share']:.3g} % of the times; largest "
+              f"|p| = {ps['paper_p_max']:.3g}, |q| = {ps['paper_q_max']:.3g} rad/s (6-DOF: {ps['p_max']:.3g}, "
+              f"{ps['q_max']:.3g} rad/s)")
     print(f"wrote {', '.join(str(p) for p in written)}")
     return EXIT_OK if all(r.success for r in runs) else EXIT_WARN

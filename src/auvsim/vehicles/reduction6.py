@@ -1,4 +1,4 @@
-"""4-DOF views of a 6-DOF vehicle: plain truncation (``p = q = phi = theta = 0``).
+"""4-DOF views of a 6-DOF vehicle: plain truncation (``p = q = phi = theta = 0``) and the paper's rates.
 
 Holding roll and pitch at zero and dropping the roll and pitch equations (the constraint takes their
 moments) leaves the surge, sway, heave and yaw rows of the 6-DOF model on ``nu = [u, v, w, r]``.
@@ -17,6 +17,7 @@ describes a 4-DOF vehicle as a 6-DOF one, given its roll and pitch inertias.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,11 +27,15 @@ from auvsim.core.errors import ConfigError, ConfigTypeError, SingularMatrixError
 from auvsim.vehicles.body6 import Vehicle6, _added_mass_entry, parse_coefficient
 from auvsim.vehicles.model6 import M_A, M_RB, coriolis, hydrodynamic_forces
 from auvsim.vehicles.parameters import Vehicle, as_vehicle
+from auvsim.vehicles.rigid_body import roll_pitch_coefficients, roll_pitch_rates
 
-__all__ = ["Truncation", "to_vehicle4", "vehicle6_from_vehicle4", "TRUNCATED_DOF", "STANDARD_GRAVITY"]
+__all__ = ["Truncation", "PaperReduction", "to_vehicle4", "vehicle6_from_vehicle4", "TRUNCATED_DOF",
+           "STANDARD_GRAVITY", "RATES_RCOND"]
 
 #: Indices of ``u, v, w, r`` in the 6-DOF velocity (and of ``x, y, z, psi`` in the 6-DOF pose).
 TRUNCATED_DOF = (0, 1, 2, 5)
+#: Relative determinant of Eq. (7) below which :meth:`PaperReduction.rates` calls the rates undefined.
+RATES_RCOND = 1e-6
 #: Acceleration of gravity [m/s^2] for the weight of a 4-DOF vehicle described in 6 DOF.
 STANDARD_GRAVITY = 9.80665
 #: 4-DOF damping parameter (paper signs) of each 6-DOF coefficient (SNAME signs) it corresponds to.
@@ -92,6 +97,49 @@ class Truncation:
         nu_c_dot = np.array([r * nu_c[1], -r * nu_c[0], 0.0, 0.0])
         eta_dot = np.array([c * nu4[0] - s * nu4[1], s * nu4[0] + c * nu4[1], nu4[2], r])
         return np.concatenate([eta_dot, self.M_inv @ force + nu_c_dot])
+
+
+@dataclass(frozen=True)
+class PaperReduction:
+    """The paper's reduction: the truncated model, with roll and pitch rates ``p, q`` from Eq. (5)-(8).
+
+    The paper's 4-DOF equations (10)-(14) carry no ``p`` or ``q``; it derives the constant rates that
+    make the rigid-body roll and pitch moments of Eq. (2) vanish (with ``p_dot = q_dot = 0``) from the
+    velocities and accelerations.  So its dynamics are the truncation's (:meth:`rhs`), and
+    :meth:`rates` gives the rates it implies.  Feeding them back into the surge, sway, heave and yaw
+    rows does not settle for REMUS 100 (the rates then grow without bound), which is why they are a
+    by-product here, as in the paper.  Where Eq. (7) is singular (at rest; for a body with
+    ``Iyy = Izz`` and its centre of gravity on the vertical through the origin, whenever ``w = 0``) the
+    rates are undefined and :meth:`rates` returns NaN; so it does where Eq. (7) is nearly singular.
+    """
+
+    vehicle: Vehicle6
+    truncation: Truncation = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "truncation", Truncation(self.vehicle))
+        v = self.vehicle
+        zero = dict.fromkeys(_ADDED_4 + tuple(_DAMPING_OF.values()), 0.0)
+        object.__setattr__(self, "_rigid", Vehicle(m=v.m, xg=v.r_g[0], yg=v.r_g[1], zg=v.r_g[2], Iz=v.Izz,
+                                                   Ixx=v.Ixx, Iyy=v.Iyy, name=v.name, **zero))
+
+    def rhs(self, t: float, x, tau, current=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """The truncation's ``x_dot`` (the paper's Eq. 10-14 have no ``p`` or ``q``)."""
+        return self.truncation.rhs(t, x, tau, current)
+
+    def rates(self, t: float, x, tau, current=(0.0, 0.0, 0.0), rcond: float = RATES_RCOND) -> tuple[float, float]:
+        """``(p, q)`` [rad/s] of Eq. (7) at this state and force.
+
+        NaN where Eq. (7) is singular or nearly so: where its determinant ``t1 h2 - h1 t2`` is below
+        ``rcond`` times the square of its largest coefficient, round-off decides the rates.
+        """
+        x = np.asarray(x, dtype=float)
+        nu_dot = self.truncation.rhs(t, x, tau, current)[4:]
+        t1, h1, _, t2, h2, _ = roll_pitch_coefficients(self._rigid, x[4:], nu_dot)
+        scale = max(abs(t1), abs(h1), abs(t2), abs(h2))
+        if scale == 0.0 or abs(t1 * h2 - h1 * t2) <= rcond * scale * scale:
+            return math.nan, math.nan
+        return roll_pitch_rates(self._rigid, x[4:], nu_dot)
 
 
 def to_vehicle4(v: Vehicle6, name: str | None = None) -> Vehicle:
