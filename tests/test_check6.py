@@ -50,6 +50,7 @@ def test_the_yaw_instability_at_cruise_is_the_classic_criterion():
 @pytest.mark.parametrize("change, code, severity", [
     ({"r_g": (0.0, 0.0, -0.01)}, "static_stability", "warning"),
     ({"r_g": (0.0, 0.0, 0.0)}, "static_stability", "warning"),
+    ({"r_g": (0.0, 0.0, 0.1), "r_b": (0.0, 0.0, 0.099), "W": 100.0, "B": 110.0}, "static_stability", "warning"),
     ({"B": 400.0}, "net_buoyancy", "info"),
     ({"r_g": (0.05, 0.0, 0.0196)}, "trim", "info"),
     ({"hydrodynamics": {**REMUS.hydrodynamics, "N_rr": 9.4}}, "D_terms_dissipative", "warning"),

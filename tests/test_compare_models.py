@@ -22,12 +22,19 @@ def test_a_vehicle_with_nothing_out_of_the_plane_gives_the_same_run(manoeuvre):
     assert c.worst()["position"] < 1e-4 and c.worst()["heading"] < 1e-4
 
 
+def test_the_straight_run_s_drift_is_the_net_buoyancy_s():
+    """docs/reduction.md: with B = W nothing drives heave or pitch in the straight run, and the two models agree."""
+    worst = compare_models(REMUS.replace(B=REMUS.W), manoeuvre="straight", duration=60.0).worst()
+    assert worst["position"] < 1e-9 and worst["pitch"] == 0.0
+
+
 def test_remus100_drifts_most_in_a_depth_change():
     """The numbers of docs/six_dof.md (largest drift over 120 s)."""
     worst = {m: compare_models(REMUS, manoeuvre=m, duration=120.0).worst() for m in ("straight", "turn", "depth")}
     assert worst["straight"]["position"] == pytest.approx(0.027, abs=0.002)
     assert worst["turn"]["roll"] == pytest.approx(0.011, abs=0.001)
     assert worst["depth"]["position"] == pytest.approx(1.41, abs=0.02)
+    assert compare_models(REMUS, manoeuvre="depth", duration=120.0).final()["position"] == pytest.approx(1.35, abs=0.01)
     assert worst["depth"]["pitch"] == pytest.approx(0.14, abs=0.005)
     # the runs reach their targets: the turn turns at 0.05 rad/s, the depth change reaches 10 m
     turn = compare_models(REMUS, manoeuvre="turn", duration=120.0)
@@ -42,7 +49,8 @@ def test_a_pitch_hold_too_weak_for_the_munk_moment_ends_the_run_with_a_message()
 
 
 @pytest.mark.parametrize("kwargs, field", [({"manoeuvre": "loop"}, "manoeuvre"), ({"duration": 1e5}, "duration"),
-                                           ({"dt_out": 1e-6}, "dt_out"), ({"gains": {"k_x": 1.0}}, "gains.k_x"),
+                                           ({"dt_out": 1e-6}, "dt_out"), ({"dt_out": 500.0}, "dt_out"),
+                                           ({"gains": {"k_x": 1.0}}, "gains.k_x"),
                                            ({"speed": -1.0}, "speed")])
 def test_bad_options_are_named(kwargs, field):
     with pytest.raises(ConfigError) as info:
@@ -64,12 +72,20 @@ def test_the_cli_writes_the_data_before_the_figure_and_keeps_foreign_files(tmp_p
     assert (out / "notes.txt").read_text() == "mine"
     assert main(["compare-models", "vu2023", "--out", str(tmp_path / "x")]) == 2
     assert "unknown 6-DOF vehicle 'vu2023'" in capsys.readouterr().err
+    assert main(["compare-models", "remus100", "--out", ""]) == 2
+    assert main(["compare-models", "remus100", "--manoeuvre", "straight", "--manoeuvre", "loop",
+                 "--out", str(tmp_path / "y")]) == 2
+    err = capsys.readouterr().err
+    assert "--out must name a directory" in err and "unknown manoeuvre 'loop'" in err and not (tmp_path / "y").exists()
+    assert main(["compare-models", "remus100", "--duration", "5000", "--out", str(tmp_path / "z")]) == 2
+    assert capsys.readouterr().err.startswith("auvsim: error: --duration must be at most 3600 s")
 
 
 def test_the_paper_s_rates_say_nothing_about_remus_roll_and_pitch():
     """docs/reduction.md: straight and in the depth change Eq. (5)-(8) give p = q = 0 while the 6-DOF body
     pitches; in the turn they are undefined or demand rates far beyond the 6-DOF body's."""
-    straight = compare_models(REMUS, manoeuvre="depth", duration=60.0).paper_summary()
-    assert straight["paper_p_max"] == 0.0 and straight["paper_q_max"] == 0.0 and straight["q_max"] > 0.1
+    for manoeuvre, pitching in (("straight", 0.01), ("depth", 0.1)):
+        summary = compare_models(REMUS, manoeuvre=manoeuvre, duration=60.0).paper_summary()
+        assert summary["paper_p_max"] == 0.0 and summary["paper_q_max"] == 0.0 and summary["q_max"] > pitching
     turn = compare_models(REMUS, manoeuvre="turn", duration=60.0).paper_summary()
     assert turn["defined_share"] < 0.5 and turn["paper_q_max"] > 1000 * turn["q_max"]

@@ -64,6 +64,10 @@ def test_what_the_4dof_format_cannot_hold_is_named():
     with pytest.raises(ConfigError) as info:
         vehicle6_from_vehicle4(auvsim.load_vehicle("vu2023"))
     assert info.value.field == "Ixx"
+    with pytest.raises(ConfigError, match="has no X_vdot") as info:
+        to_vehicle4(plain.replace(B=plain.W, added_mass={**plain.added_mass, "X_vdot": -1.0}))
+    assert info.value.field == "added_mass"
+    assert to_vehicle4(plain.replace(B=plain.W, added_mass={**plain.added_mass, "K_pdot": -9.0})) == four
 
 
 def test_the_truncated_remus_runs_with_its_lift_terms():
@@ -100,3 +104,6 @@ def test_the_paper_s_rates_are_undefined_for_remus_in_a_level_turn():
 
     p, q = PaperReduction(REMUS).rates(0.0, [0, 0, 0, 0, 1.5, 0.0, 0.0, 0.05], [3.6, 0.0, 0.0, 1.0])
     assert np.isnan(p) and np.isnan(q)
+    with pytest.raises(ConfigError) as info:
+        PaperReduction(REMUS).rates(0.0, np.zeros(8), np.zeros(4), rcond=1e-15)
+    assert info.value.field == "rcond"

@@ -55,6 +55,14 @@ def test_the_kernel_is_the_matrix_form(x, tau, current):
     np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-12 * (1 + np.abs(expected).max()))
 
 
+def test_the_kernel_has_every_power_of_the_matrix_form():
+    v = REMUS.replace(hydrodynamics={**REMUS.hydrodynamics, "X_v2": -3.0, "N_uv2r": 0.7, "K_pp": -0.13})
+    model, x = model6(v), np.r_[np.zeros(3), 0.1, -0.2, 0.3, 1.2, -0.4, 0.2, -0.3, 0.1, -0.2]
+    out = np.zeros(12)
+    assert rhs6_kernel(pack_model6(model), x, np.ones(6), np.zeros(3), out, np.zeros(WORK6)) == 0
+    np.testing.assert_allclose(out, rhs6(0.0, x, np.ones(6), model), rtol=1e-12, atol=1e-13)
+
+
 def test_the_kernel_refuses_a_singular_pitch_without_writing():
     out = np.full(12, 7.0)
     x = np.r_[0, 0, 0, 0, math.radians(89.5), 0, np.zeros(6)]
@@ -82,7 +90,21 @@ def test_the_same_run_twice_is_the_same():
     a = simulate6(MODEL, X0, 10.0, 0.01, _turn_law(), record_every=7)
     b = simulate6(MODEL, X0, 10.0, 0.01, _turn_law(), record_every=7)
     assert np.array_equal(a.x, b.x) and np.array_equal(a.t, b.t)
-    assert a.t.size == 1000 // 7 + 1 and a.t[1] == pytest.approx(0.07)
+    assert a.t.size == 1000 // 7 + 2 and a.t[1] == pytest.approx(0.07) and a.t[-1] == 10.0  # the last step kept
+    assert a.t[-2] == pytest.approx(9.94)
+
+
+def test_the_last_step_is_always_recorded_and_a_huge_record_every_keeps_the_ends():
+    r = simulate6(MODEL, X0, 1.0, 0.01, _turn_law(), record_every=30)
+    np.testing.assert_allclose(r.t, [0.0, 0.3, 0.6, 0.9, 1.0])
+    np.testing.assert_array_equal(r.x[-1], simulate6(MODEL, X0, 1.0, 0.01, _turn_law(), record_every=1).x[-1])
+    ends = simulate6(MODEL, X0, 1.0, 0.01, _turn_law(), record_every=2**70)
+    np.testing.assert_array_equal(ends.t, [0.0, 1.0])
+
+
+def test_a_step_too_large_is_named_as_such_not_as_gimbal_lock():
+    r = simulate6(MODEL, X0, 20.0, 1.0, _turn_law())
+    assert r.status == 3 and "reduce dt" in r.message and np.abs(r.x[:, 4]).max() < 1.0
 
 
 def test_the_open_loop_cruise_leaves_the_straight_run_and_a_singular_pitch_stops_the_run():
@@ -112,6 +134,7 @@ def test_a_batch_is_its_runs_and_a_failure_is_one_row():
     ({"record_every": 1.5}, "record_every", ConfigError), ({"path": "gpu"}, "path", ConfigError),
     ({"law": "pid"}, "law", ConfigTypeError), ({"x0": np.zeros(8)}, "x0", ConfigError),
     ({"current": (1, 2)}, "current", ConfigError), ({"duration": 1e6, "record_every": 1}, "record_every", ConfigError),
+    ({"duration": 1e10, "dt": 1e-320}, "dt", ConfigError), ({"current": (2000.0, 0.0, 0.0)}, "current", ConfigError),
 ])
 def test_bad_arguments_are_named(kwargs, field, error):
     args = {"x0": X0, "duration": 10.0, **kwargs}
@@ -123,3 +146,16 @@ def test_bad_arguments_are_named(kwargs, field, error):
     with pytest.raises(ConfigError) as info:
         LinearFeedback6(K=np.zeros((6, 6)))
     assert info.value.field == "K"
+
+
+def test_a_batch_is_bounded_before_anything_runs():
+    with pytest.raises(ConfigError) as info:
+        simulate6_batch(MODEL, [X0] * 11, 10000.0, 0.01, record_every=1)  # 11 x 1e6 recorded samples
+    assert info.value.field == "record_every"
+    with pytest.raises(ConfigTypeError) as info:
+        simulate6_batch(MODEL, "x0", 1.0)
+    assert info.value.field == "x0s"
+    with pytest.raises(ConfigError) as info:
+        simulate6_batch(MODEL, [X0], 1.0, workers=0)
+    assert info.value.field == "workers"
+    assert len(simulate6_batch(MODEL, np.array([X0, X0]), 0.1)) == 2  # an array of states is a batch too

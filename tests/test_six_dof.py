@@ -173,9 +173,19 @@ def test_remus100_is_shipped_and_positively_buoyant_and_statically_stable():
 
 
 @pytest.mark.parametrize("name, row, factors", [("Y_uv", 1, ((0, 1), (1, 1))), ("N_rr", 5, ((5, 2),)),
-                                                ("X_u", 0, ((0, 1),)), ("M_uuq", 4, ((0, 2), (4, 1)))])
+                                                ("X_u", 0, ((0, 1),)), ("M_uuq", 4, ((0, 2), (4, 1))),
+                                                ("X_v2", 0, ((1, 3),)), ("N_uv2r", 5, ((0, 1), (1, 3), (5, 1)))])
 def test_coefficient_names_are_read_the_sname_way(name, row, factors):
     assert parse_coefficient(name) == (row, factors)
+
+
+def test_each_power_is_its_own_function_of_the_velocity():
+    """x, x|x| and x^2 differ for a negative velocity: v = -2 gives -2, -4 and +4."""
+    from auvsim.vehicles.model6 import _terms, hydrodynamic_forces
+
+    v = REMUS.replace(hydrodynamics={"Y_v": 1.0, "Z_vv": 1.0, "N_v2": 1.0})
+    forces = hydrodynamic_forces(_terms(v), np.array([0.0, -2.0, 0, 0, 0, 0]))
+    np.testing.assert_array_equal(forces, [0.0, -2.0, -4.0, 0.0, 0.0, 4.0])
 
 
 def test_paper_signs_round_trip_for_every_coefficient():
@@ -191,7 +201,9 @@ def test_paper_signs_round_trip_for_every_coefficient():
 
 @pytest.mark.parametrize("change, field, words", [
     ({"hydrodynamics": {"Y_vx": 1.0}}, "hydrodynamics.Y_vx", "not a coefficient name"),
-    ({"hydrodynamics": {"Y_vuv": 1.0}}, "hydrodynamics.Y_vuv", "once (x) or twice"),
+    ({"hydrodynamics": {"Y_vuv": 1.0}}, "hydrodynamics.Y_vuv", "each velocity appears once"),
+    ({"hydrodynamics": {"Y_v2v": 1.0}}, "hydrodynamics.Y_v2v", "each velocity appears once"),
+    ({"hydrodynamics": {"Y_2v": 1.0}}, "hydrodynamics.Y_2v", "not a coefficient name"),
     ({"hydrodynamics": {"Y_uvwpqru": 1.0}}, "hydrodynamics.Y_uvwpqru", "at most 6 letters"),
     ({"hydrodynamics": {"Y_uv": "big"}}, "hydrodynamics.Y_uv", "must be a number"),
     ({"hydrodynamics": {f"{row}_{a}{b}{c}": 1.0 for row in "XYZKMN" for a in "uvwpqr" for b in "uvwpqr"

@@ -71,9 +71,11 @@ def _check_mass(v: Vehicle6) -> tuple[list[Finding], np.ndarray]:
 def _check_coriolis(M: np.ndarray, samples: np.ndarray) -> Finding:
     worst = max(float(np.abs(C + C.T).max()) for C in (coriolis(M, nu) for nu in samples))
     ok = worst <= _SYM_RTOL * max(1.0, float(np.abs(M).max()))
+    # The Kirchhoff form is skew-symmetric for any M by construction: this checks the implementation.
     return Finding("C_skew_symmetric", "ok" if ok else "warning",
                    f"C(nu) is {'skew-symmetric' if ok else 'not skew-symmetric'} over {len(samples)} velocities "
-                   f"of the envelope: max |C + C^T| = {_g(worst)}", {"max_symmetric_part": worst})
+                   f"of the envelope (it is by construction, for any M): max |C + C^T| = {_g(worst)}",
+                   {"max_symmetric_part": worst})
 
 
 def _check_damping(v: Vehicle6, samples: np.ndarray) -> list[Finding]:
@@ -115,15 +117,16 @@ def _spd(v: Vehicle6) -> bool:
 def _check_hydrostatics(v: Vehicle6) -> list[Finding]:
     (xg, yg, zg), (xb, yb, zb) = v.r_g, v.r_b
     bg = zg - zb
+    righting = zg * v.W - zb * v.B  # the restoring moment per radian of small roll or pitch (g of model6)
+    values = {"BG": bg, "righting_moment": righting}
     if v.W == 0 and v.B == 0:
-        stab = Finding("static_stability", "info", "no weight or buoyancy given: no restoring moment", {"BG": bg})
-    elif bg > 0:
-        stab = Finding("static_stability", "ok", f"the centre of gravity is {_g(bg)} m below the centre of buoyancy: "
-                       f"righting moment {_g(zg * v.W - zb * v.B)} N m per rad of small roll or pitch", {"BG": bg})
+        stab = Finding("static_stability", "info", "no weight or buoyancy given: no restoring moment", values)
+    elif righting > 0:
+        stab = Finding("static_stability", "ok", f"righting moment {_g(righting)} N m per rad of small roll or pitch "
+                       f"(the centre of gravity {_g(bg)} m below the centre of buoyancy)", values)
     else:
-        stab = Finding("static_stability", "warning", f"the centre of gravity is {'level with' if bg == 0 else 'above'} "
-                       f"the centre of buoyancy (z_g - z_b = {_g(bg)} m): no righting moment in roll and pitch",
-                       {"BG": bg})
+        stab = Finding("static_stability", "warning", f"no righting moment in roll and pitch: z_g W - z_b B = "
+                       f"{_g(righting)} N m (the centre of gravity {_g(bg)} m below the centre of buoyancy)", values)
     net = v.B - v.W
     share = abs(net) / v.W if v.W > 0 else math.inf
     kind = "positively" if net > 0 else "negatively" if net < 0 else "neutrally"

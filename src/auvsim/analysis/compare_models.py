@@ -50,7 +50,7 @@ DRIFT_NAMES = MappingProxyType({"position": "m", "heading": "rad", "u": "m/s", "
                                 "r": "rad/s", "roll": "rad", "pitch": "rad"})
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ModelComparison:
     """The two runs and their drift apart.
 
@@ -138,6 +138,8 @@ def compare_models(vehicle: Vehicle6 | str = "remus100", manoeuvre: str = "turn"
     if duration > MAX_DURATION:
         raise ConfigError(f"duration must be at most {MAX_DURATION:g} s, got {duration:g}", field="duration")
     dt_out = as_float(dt_out, "dt_out", positive=True)
+    if dt_out > duration:
+        raise ConfigError(f"dt_out = {dt_out:g} s is longer than the run ({duration:g} s)", field="dt_out")
     if duration / dt_out > 1e6:
         raise ConfigError(f"dt_out = {dt_out:g} s gives more than 10^6 output times", field="dt_out")
     speed = as_float(speed, "speed", positive=True, max_abs=20.0)

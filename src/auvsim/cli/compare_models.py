@@ -1,8 +1,8 @@
 """``auvsim compare-models VEHICLE``: the 6-DOF model against its 4-DOF truncation, same closed loop.
 
 Prints, for each manoeuvre, the largest drift of position, heading, speeds and the 6-DOF roll and
-pitch, and writes ``comparison.csv`` and ``comparison.png`` to ``--out``.  Exit code 0, 1 when a run
-stopped early, 2 for bad input.
+pitch, and writes ``comparison.csv`` and ``comparison.png`` to ``--out``.  Exit code 0, 3 when a run
+diverged and stopped early (its data are written), 2 for bad input.
 """
 
 from __future__ import annotations
@@ -39,14 +39,24 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from auvsim.analysis.compare_models import DRIFT_NAMES, MANOEUVRES, compare_models
-    from auvsim.cli import EXIT_OK, EXIT_WARN
+    from auvsim.cli import EXIT_DIVERGED, EXIT_OK, _check_out, in_flags
+    from auvsim.core.errors import ConfigError, unknown_name
     from auvsim.io.comparison import write_comparison
     from auvsim.vehicles.body6 import load_vehicle6
 
+    _check_out(args.out)
     vehicle = load_vehicle6(args.vehicle)
     names = args.manoeuvre or list(MANOEUVRES)
-    runs = [compare_models(vehicle, manoeuvre=m, duration=args.duration, speed=args.speed,
-                           turn_rate=args.turn_rate, depth_change=args.depth_change) for m in names]
+    for name in names:  # all of them before the first run
+        if name not in MANOEUVRES:
+            raise in_flags(unknown_name("manoeuvre", name, MANOEUVRES), {"manoeuvre": "--manoeuvre"})
+    flags = {"duration": "--duration", "speed": "--speed", "turn_rate": "--turn-rate",
+             "depth_change": "--depth-change"}
+    try:
+        runs = [compare_models(vehicle, manoeuvre=m, duration=args.duration, speed=args.speed,
+                               turn_rate=args.turn_rate, depth_change=args.depth_change) for m in names]
+    except ConfigError as exc:
+        raise in_flags(exc, flags) from None
     out = Path(args.out) if args.out is not None else Path(f"compare-{vehicle.name}")
     written = write_comparison(runs, out, force=args.force, figure=not args.no_figures)
     print(f"{vehicle.name}: largest drift of the 4-DOF truncation from the 6-DOF model over {args.duration:g} s")
@@ -62,4 +72,4 @@ def run(args: argparse.Namespace) -> int:
               f"|p| = {ps['paper_p_max']:.3g}, |q| = {ps['paper_q_max']:.3g} rad/s (6-DOF: {ps['p_max']:.3g}, "
               f"{ps['q_max']:.3g} rad/s)")
     print(f"wrote {', '.join(str(p) for p in written)}")
-    return EXIT_OK if all(r.success for r in runs) else EXIT_WARN
+    return EXIT_OK if all(r.success for r in runs) else EXIT_DIVERGED

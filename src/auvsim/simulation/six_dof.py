@@ -27,22 +27,25 @@ from auvsim.vehicles.kernels6 import WORK6, pack_model6, rhs6_kernel
 from auvsim.vehicles.model6 import MAX_PITCH, STATE6_NAMES, Model6
 
 __all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "ENVELOPE6", "MAX_STEPS6", "MAX_RECORDS6",
-           "PATHS6"]
+           "MAX_BATCH_RECORDS6", "PATHS6"]
 
 #: Largest |state| per component before a run is stopped as diverged (the 4-DOF limits, and the same
 #: bound for roll and pitch rates; pitch stops earlier, at the Euler angles' MAX_PITCH).
 ENVELOPE6 = MappingProxyType({**{k: DIVERGENCE_LIMITS[k] for k in ("x", "y", "z", "psi", "u", "v", "w", "r")},
                               "phi": DIVERGENCE_LIMITS["psi"], "theta": MAX_PITCH,
                               "p": DIVERGENCE_LIMITS["r"], "q": DIVERGENCE_LIMITS["r"]})
-#: Most steps of one run, and most recorded samples.
+#: Most steps of one run; most recorded samples of one run (19 numbers each: 300 MB) and of a batch.
 MAX_STEPS6 = 10**9
-MAX_RECORDS6 = 10**7
+MAX_RECORDS6 = 2 * 10**6
+MAX_BATCH_RECORDS6 = 10**7
 #: The engines, by name.
 PATHS6 = ("compiled", "reference")
 LAW6 = block_layout(tau0=6, K=72, x_ref=12, x_ref_rate=12)
 _TAU0, _K, _XREF, _XRATE = LAW6["tau0"], LAW6["K"], LAW6["x_ref"], LAW6["x_ref_rate"]
 _STATUS = {0: "the run reached its end", 1: "pitch beyond the Euler angles' limit of +-89 deg",
-           2: "the state left the divergence envelope"}
+           2: "the state left the divergence envelope",
+           3: "a stage of the RK4 step left the model's range (pitch beyond 89 deg) while the state had not: "
+              "the step is too large for this motion; reduce dt"}
 
 
 @dataclass(frozen=True)
@@ -90,12 +93,22 @@ def linear_feedback(q, t, x, tau, e):
 
 
 @kernel
+def _stage_status(X, k1, dt):
+    """Status of a stage beyond the pitch limit: 1 when the pitch rate takes the state there within the
+    step anyway (a real approach to the singularity), 3 when only the step's extrapolation does."""
+    if abs(X[4]) + abs(k1[4]) * dt >= MAX_PITCH:
+        return 1
+    return 3
+
+
+@kernel
 def integrate6(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
-    """RK4 from ``x0`` for ``n_steps``; every ``record_every`` steps a row ``[t, x, tau]`` into ``records``.
+    """RK4 from ``x0`` for ``n_steps``; every ``record_every`` steps, and after the last, a row ``[t, x, tau]``.
 
     ``w`` is scratch: 12 x 6 for the state and the stages, 6 for tau, 12 for the law's errors, then
     the model's work slots.
-    Returns ``(status, steps)``: 0 done, 1 pitch singular, 2 outside ``limits``.
+    Returns ``(status, steps, rows)``: status 0 done, 1 pitch singular, 2 outside ``limits``, 3 a stage
+    of a step singular (the step too large); the rows of ``records`` written.
     """
     X = w[0:12]
     S = w[12:24]
@@ -119,28 +132,28 @@ def integrate6(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
         t = n * dt
         linear_feedback(q, t, X, tau, e)
         if rhs6_kernel(p, X, tau, Vc, k1, scratch) != 0:
-            return 1, n
+            return 1, n, row
         for i in range(12):
             S[i] = X[i] + 0.5 * dt * k1[i]
         linear_feedback(q, t + 0.5 * dt, S, tau, e)
         if rhs6_kernel(p, S, tau, Vc, k2, scratch) != 0:
-            return 1, n
+            return _stage_status(X, k1, dt), n, row
         for i in range(12):
             S[i] = X[i] + 0.5 * dt * k2[i]
         linear_feedback(q, t + 0.5 * dt, S, tau, e)
         if rhs6_kernel(p, S, tau, Vc, k3, scratch) != 0:
-            return 1, n
+            return _stage_status(X, k1, dt), n, row
         for i in range(12):
             S[i] = X[i] + dt * k3[i]
         linear_feedback(q, t + dt, S, tau, e)
         if rhs6_kernel(p, S, tau, Vc, k4, scratch) != 0:
-            return 1, n
+            return _stage_status(X, k1, dt), n, row
         for i in range(12):
             X[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         for i in range(12):
             if not abs(X[i]) <= limits[i]:
-                return 2, n + 1
-        if (n + 1) % record_every == 0:
+                return 2, n + 1, row
+        if (n + 1) % record_every == 0 or n + 1 == n_steps:
             linear_feedback(q, t + dt, X, tau, e)
             records[row, 0] = (n + 1) * dt
             for i in range(12):
@@ -148,7 +161,7 @@ def integrate6(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
             for i in range(6):
                 records[row, 13 + i] = tau[i]
             row += 1
-    return 0, n_steps
+    return 0, n_steps, row
 
 
 _ENGINE: list = []
@@ -169,7 +182,7 @@ def _compiled_engine():
     return _ENGINE[0]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Run6:
     """A 6-DOF run: recorded times, states and forces, with a status.
 
@@ -182,7 +195,8 @@ class Run6:
         Forces and moments of the law at the recorded times [N, N m].
     success : bool
     status : int
-        0 done, 1 pitch beyond the Euler angles' limit, 2 outside the divergence envelope.
+        0 done, 1 pitch beyond the Euler angles' limit, 2 outside the divergence envelope, 3 a stage of
+        an RK4 step beyond the pitch limit while the state was not (dt too large).
     message : str
     path : str
     labels : tuple of str
@@ -199,6 +213,7 @@ class Run6:
 
 
 def _prepare(model, x0, duration, dt, law, current, record_every, path):
+    """The engine's arguments, every input checked and every size bounded; the records not allocated."""
     if not isinstance(model, Model6):
         raise ConfigTypeError(f"model must be a Model6 (auvsim.model6(vehicle)), got {type(model).__name__}",
                               field="model")
@@ -210,28 +225,34 @@ def _prepare(model, x0, duration, dt, law, current, record_every, path):
     x0 = as_array(x0, "x0", (12,))
     duration = as_float(duration, "duration", positive=True)
     dt = as_float(dt, "dt", positive=True)
+    Vc = as_array(current, "current", (3,))
+    if np.linalg.norm(Vc) > ENVELOPE6["u"]:
+        raise ConfigError(f"current must be slower than {ENVELOPE6['u']:g} m/s, got {np.linalg.norm(Vc):g} m/s",
+                          field="current")
     if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
         raise ConfigError(f"record_every must be a positive integer, got {record_every!r}", field="record_every")
-    n_steps = int(round(duration / dt))
-    if n_steps < 1 or n_steps > MAX_STEPS6:
-        raise ConfigError(f"duration / dt = {duration / dt:.4g} steps; between 1 and {MAX_STEPS6:g}", field="dt")
-    n_rows = n_steps // int(record_every) + 1
+    steps = duration / dt
+    if not math.isfinite(steps) or round(steps) < 1 or steps > MAX_STEPS6:
+        raise ConfigError(f"duration / dt = {steps:.4g} steps; between 1 and {MAX_STEPS6:g}", field="dt")
+    n_steps = int(round(steps))
+    record_every = min(int(record_every), n_steps)
+    n_rows = n_steps // record_every + 2  # the start, every record_every steps, and the last step
     if n_rows > MAX_RECORDS6:
         raise ConfigError(f"{n_rows} recorded samples; at most {MAX_RECORDS6:g} (raise record_every)",
                           field="record_every")
     limits = np.array([ENVELOPE6[k] for k in STATE6_NAMES])
-    return (pack_model6(model), law.pack(), as_array(current, "current", (3,)), x0, dt, n_steps, int(record_every),
-            np.full((n_rows, 19), np.nan), limits, np.zeros(90 + WORK6))
+    return pack_model6(model), law.pack(), Vc, x0, dt, n_steps, record_every, n_rows, limits
 
 
-def _finish(args, status, steps, path):
-    records, dt, record_every = args[7], args[4], args[6]
-    n = steps // record_every + 1 if status == 0 else max(1, steps // record_every + 1)
-    rows = records[:n]
-    rows = rows[~np.isnan(rows[:, 0])]
+def _run(engine, args, path: str) -> Run6:
+    """Allocate the records of one run, run ``engine`` on them, and build its result."""
+    p, q, Vc, x0, dt, n_steps, record_every, n_rows, limits = args
+    records = np.empty((n_rows, 19))
+    status, steps, rows = engine(p, q, Vc, x0, dt, n_steps, record_every, records, limits, np.zeros(90 + WORK6))
     message = _STATUS[int(status)] + ("" if status == 0 else f" at t = {steps * dt:.6g} s")
-    return Run6(t=rows[:, 0].copy(), x=rows[:, 1:13].copy(), tau=rows[:, 13:19].copy(), success=status == 0,
-                status=int(status), message=message, path=path)
+    out = records[:rows]
+    return Run6(t=out[:, 0], x=out[:, 1:13], tau=out[:, 13:19], success=status == 0, status=int(status),
+                message=message, path=path)
 
 
 def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearFeedback6 | None = None,
@@ -251,13 +272,11 @@ def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearF
     current : array_like, shape (3,)
         Constant earth-fixed current [m/s].
     record_every : int
-        Keep every that many steps (the last step is kept when it falls on one).
+        Keep every that many steps; the last step is always kept.
     path : {"compiled", "reference"}
     """
     args = _prepare(model, x0, duration, dt, law, current, record_every, path)
-    run = _compiled_engine() if path == "compiled" else integrate6
-    status, steps = run(*args)
-    return _finish(args, status, steps, path)
+    return _run(_compiled_engine() if path == "compiled" else integrate6, args, path)
 
 
 def simulate6_batch(model: Model6, x0s: Sequence, duration: float, dt: float = 0.01,
@@ -266,8 +285,13 @@ def simulate6_batch(model: Model6, x0s: Sequence, duration: float, dt: float = 0
     """:func:`simulate6` of each initial state in ``x0s`` on the compiled engine, ``workers`` threads at once."""
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
         raise ConfigError(f"workers must be an integer from 1 to 256, got {workers!r}", field="workers")
+    if isinstance(x0s, (str, bytes)) or not isinstance(x0s, (Sequence, np.ndarray)):
+        raise ConfigTypeError(f"x0s must be a sequence of initial states, got {type(x0s).__name__}", field="x0s")
     prepared = [_prepare(model, x0, duration, dt, law, current, record_every, "compiled") for x0 in x0s]
+    total = sum(a[7] for a in prepared)
+    if total > MAX_BATCH_RECORDS6:
+        raise ConfigError(f"the batch records {total} samples; at most {MAX_BATCH_RECORDS6:g} (raise record_every "
+                          "or run fewer at once)", field="record_every")
     engine = _compiled_engine()
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        outcomes = list(pool.map(lambda a: engine(*a), prepared))
-    return [_finish(a, status, steps, "compiled") for a, (status, steps) in zip(prepared, outcomes)]
+    with ThreadPoolExecutor(max_workers=workers) as pool:  # each run allocates its records when it starts
+        return list(pool.map(lambda a: _run(engine, a, "compiled"), prepared))

@@ -9,8 +9,10 @@ A 6-DOF vehicle is described in the SNAME way (Fossen 2021, ch. 6-7; Prestero 20
   (``M_A[i, j] = -<row i>_<velocity j>dot`` in SNAME signs); an entry not given is zero;
 - hydrodynamic forces: any coefficient named ``<row>_<monomial>``, ``row`` one of X Y Z K M N and
   the monomial a word in u v w p q r.  A letter written once is that velocity, a letter written
-  twice is ``x|x|``: ``Y_uv`` is ``Y_uv * u * v``, ``Y_vv`` is ``Y_vv * v|v|``, ``X_u`` is linear
-  damping.  The table of a paper is entered as printed.
+  twice is ``x|x|`` and a letter followed by ``2`` is ``x^2``: ``Y_uv`` is ``Y_uv * u * v``, ``Y_vv``
+  is ``Y_vv * v|v|``, ``X_v2`` is ``X_v2 * v^2``, ``X_u`` is linear damping.  A table in the SNAME
+  habit (quadratic drag as ``x|x|``) is entered as printed; an even term that a paper writes with a
+  doubled letter but means as ``x^2`` (Fossen's ``X_vv v^2``) must be written with the ``2``.
 
 Internally every coefficient is in SNAME (``"fossen"``) signs: added-mass derivatives are negative
 and damping coefficients negative for a physical vehicle.  A file in ``"paper"`` signs (the
@@ -52,7 +54,9 @@ ROWS: tuple[str, ...] = ("X", "Y", "Z", "K", "M", "N")
 MAX_COEFFICIENTS = 500
 #: Longest monomial (letters after the underscore) of a coefficient name.
 MAX_MONOMIAL_LETTERS = 6
-_COEFFICIENT = re.compile(r"^([XYZKMN])_([uvwpqr]+)$")
+_COEFFICIENT = re.compile(r"^([XYZKMN])_((?:[uvwpqr]2?)+)$")
+#: Power codes of a factor: ``x``, ``x|x|`` (a letter written twice), ``x^2`` (a letter followed by 2).
+POWER_LINEAR, POWER_ABS, POWER_SQUARE = 1, 2, 3
 _ADDED_MASS = re.compile(r"^([XYZKMN])_([uvwpqr])dot$")
 TOP_LEVEL_KEYS = ("name", "description", "dof", "convention", "rigid_body", "added_mass", "hydrodynamics")
 RIGID_BODY_KEYS = ("m", "r_g", "r_b", "inertia", "W", "B")
@@ -62,8 +66,10 @@ def parse_coefficient(name: str) -> tuple[int, tuple[tuple[int, int], ...]]:
     """The row and monomial of a hydrodynamic coefficient name.
 
     Returns ``(row, factors)``: ``row`` indexes :data:`ROWS`, and ``factors`` lists
-    ``(velocity index, power)`` with power 1 for ``x`` and 2 for ``x|x|`` (a letter written
-    twice in a row).  ``"Y_uv"`` gives ``(1, ((0, 1), (1, 1)))``, ``"N_rr"`` gives ``(5, ((5, 2),))``.
+    ``(velocity index, power)`` with power 1 for ``x``, 2 for ``x|x|`` (a letter written twice in a
+    row, the SNAME habit for quadratic drag) and 3 for ``x^2`` (a letter followed by ``2``, for an even
+    term such as Fossen's ``X_vv v^2``, written ``X_v2``).  ``"Y_uv"`` gives ``(1, ((0, 1), (1, 1)))``,
+    ``"N_rr"`` gives ``(5, ((5, 2),))`` and ``"X_v2"`` gives ``(0, ((1, 3),))``.
 
     Raises
     ------
@@ -83,13 +89,18 @@ def parse_coefficient(name: str) -> tuple[int, tuple[tuple[int, int], ...]]:
                           field=f"hydrodynamics.{name}")
     factors, i = [], 0
     while i < len(word):
-        power = 2 if i + 1 < len(word) and word[i + 1] == word[i] else 1
+        if i + 1 < len(word) and word[i + 1] == "2":
+            power, step = POWER_SQUARE, 2
+        elif i + 1 < len(word) and word[i + 1] == word[i]:
+            power, step = POWER_ABS, 2
+        else:
+            power, step = POWER_LINEAR, 1
         factors.append((DOF6.index(word[i]), power))
-        i += power
+        i += step
     seen = [k for k, _ in factors]
     if len(set(seen)) != len(seen):
-        raise ConfigError(f"hydrodynamics.{name}: each velocity appears once (x) or twice in a row (x|x|)",
-                          field=f"hydrodynamics.{name}")
+        raise ConfigError(f"hydrodynamics.{name}: each velocity appears once: x, x|x| (written twice) or x^2 "
+                          "(followed by 2)", field=f"hydrodynamics.{name}")
     return ROWS.index(row), tuple(factors)
 
 

@@ -128,7 +128,8 @@ def rhs6_kernel(p, x, tau, Vc, out, w):
             if k < 0:  # the factors are packed first, the unused slots after them
                 break
             a = w[12 + k]
-            term *= a if p[o + 3 + 2 * j] == 1.0 else a * abs(a)
+            power = p[o + 3 + 2 * j]
+            term *= a if power == 1.0 else a * abs(a) if power == 2.0 else a * a
         w[int(p[o])] += term
         o += TERM_SIZE
     # nu_dot = M^-1 f + nu_c_dot, nu_c_dot = -omega x nu_c for a constant V_c

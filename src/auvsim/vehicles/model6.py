@@ -127,7 +127,8 @@ def hydrodynamic_forces(terms, nu_r: np.ndarray) -> np.ndarray:
     for row, factors, value in terms:
         term = value
         for k, power in factors:
-            term *= nu_r[k] if power == 1 else nu_r[k] * abs(nu_r[k])
+            x = nu_r[k]
+            term *= x if power == 1 else x * abs(x) if power == 2 else x * x
         out[row] += term
     return out
 

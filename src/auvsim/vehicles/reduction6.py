@@ -27,15 +27,18 @@ from auvsim.core.errors import ConfigError, ConfigTypeError, SingularMatrixError
 from auvsim.vehicles.body6 import Vehicle6, _added_mass_entry, parse_coefficient
 from auvsim.vehicles.model6 import M_A, M_RB, coriolis, hydrodynamic_forces
 from auvsim.vehicles.parameters import Vehicle, as_vehicle
+from auvsim.vehicles.partition import COND_LIMIT
 from auvsim.vehicles.rigid_body import roll_pitch_coefficients, roll_pitch_rates
 
 __all__ = ["Truncation", "PaperReduction", "to_vehicle4", "vehicle6_from_vehicle4", "TRUNCATED_DOF",
-           "STANDARD_GRAVITY", "RATES_RCOND"]
+           "STANDARD_GRAVITY", "RATES_RCOND", "RATES_RCOND_MIN"]
 
 #: Indices of ``u, v, w, r`` in the 6-DOF velocity (and of ``x, y, z, psi`` in the 6-DOF pose).
 TRUNCATED_DOF = (0, 1, 2, 5)
 #: Relative determinant of Eq. (7) below which :meth:`PaperReduction.rates` calls the rates undefined.
 RATES_RCOND = 1e-6
+#: Smallest ``rcond`` accepted: below it roll_pitch_rates itself refuses the system (1 / COND_LIMIT).
+RATES_RCOND_MIN = 1.0 / COND_LIMIT
 #: Acceleration of gravity [m/s^2] for the weight of a 4-DOF vehicle described in 6 DOF.
 STANDARD_GRAVITY = 9.80665
 #: 4-DOF damping parameter (paper signs) of each 6-DOF coefficient (SNAME signs) it corresponds to.
@@ -49,7 +52,7 @@ def _survives(row: int, factors) -> bool:
     return row in TRUNCATED_DOF and all(k in TRUNCATED_DOF for k, _ in factors)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Truncation:
     """The truncated 4-DOF model of a 6-DOF vehicle, ``x = [x, y, z, psi, u, v, w, r]``.
 
@@ -99,7 +102,7 @@ class Truncation:
         return np.concatenate([eta_dot, self.M_inv @ force + nu_c_dot])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PaperReduction:
     """The paper's reduction: the truncated model, with roll and pitch rates ``p, q`` from Eq. (5)-(8).
 
@@ -133,6 +136,10 @@ class PaperReduction:
         NaN where Eq. (7) is singular or nearly so: where its determinant ``t1 h2 - h1 t2`` is below
         ``rcond`` times the square of its largest coefficient, round-off decides the rates.
         """
+        rcond = as_float(rcond, "rcond", positive=True)
+        if rcond < RATES_RCOND_MIN:
+            raise ConfigError(f"rcond must be at least {RATES_RCOND_MIN:g}, the threshold of Eq. (7)'s own "
+                              f"singularity check, got {rcond:g}", field="rcond")
         x = np.asarray(x, dtype=float)
         nu_dot = self.truncation.rhs(t, x, tau, current)[4:]
         t1, h1, _, t2, h2, _ = roll_pitch_coefficients(self._rigid, x[4:], nu_dot)
@@ -154,11 +161,13 @@ def to_vehicle4(v: Vehicle6, name: str | None = None) -> Vehicle:
     """
     if not isinstance(v, Vehicle6):
         raise ConfigTypeError(f"vehicle must be a Vehicle6, got {type(v).__name__}", field="vehicle")
-    missing = [n for n, _ in v.hydrodynamics.items() if _survives(*parse_coefficient(n)) and n not in _DAMPING_OF]
-    missing += [n for n in v.added_mass if all(k in TRUNCATED_DOF for k in _added_mass_entry(n)) and n not in _ADDED_4]
-    if missing:
-        raise ConfigError(f"vehicle '{v.name}': the 4-DOF vehicle format has no {', '.join(missing)}; the truncated "
-                          "model keeps them (auvsim.vehicles.reduction6.Truncation)", field="hydrodynamics")
+    for section, table, known in (("hydrodynamics", v.hydrodynamics, _DAMPING_OF), ("added_mass", v.added_mass, _ADDED_4)):
+        entry = parse_coefficient if section == "hydrodynamics" else _added_mass_entry
+        missing = [n for n in table if n not in known and (
+            _survives(*entry(n)) if section == "hydrodynamics" else all(k in TRUNCATED_DOF for k in entry(n)))]
+        if missing:
+            raise ConfigError(f"vehicle '{v.name}': the 4-DOF vehicle format has no {', '.join(missing)}; the "
+                              "truncated model keeps them (auvsim.vehicles.reduction6.Truncation)", field=section)
     if v.W != v.B:
         raise ConfigError(f"vehicle '{v.name}' is not neutrally buoyant (B - W = {v.B - v.W:g} N): the 4-DOF model "
                           "has no restoring force to carry it", field="B")
