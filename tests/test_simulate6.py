@@ -159,3 +159,17 @@ def test_a_batch_is_bounded_before_anything_runs():
         simulate6_batch(MODEL, [X0], 1.0, workers=0)
     assert info.value.field == "workers"
     assert len(simulate6_batch(MODEL, np.array([X0, X0]), 0.1)) == 2  # an array of states is a batch too
+
+
+def test_the_compiled_engine_is_cached_with_a_stamp_of_every_module_it_compiles():
+    """Numba's disk cache sees edits of engine6.py only: the stamp compiled into the cache must cover the
+    kernels' modules, and a stale one means recompilation (the check runs on import)."""
+    from auvsim.core.kernels import source_stamp
+    from auvsim.simulation import engine6, integrate6
+    from auvsim.vehicles import body6, kernels6, model6 as model6_module
+
+    assert set(engine6.DEPENDENCY_MODULES6) >= {integrate6, kernels6, model6_module, body6}
+    assert engine6._compiled_stamp6() == engine6.DEPENDENCY_STAMP6 == source_stamp(engine6.DEPENDENCY_MODULES6)
+    assert source_stamp(engine6.DEPENDENCY_MODULES6[1:]) != engine6.DEPENDENCY_STAMP6
+    assert all(not isinstance(f._cache, type(None)) and type(f._cache).__name__ != "NullCache"
+               for f in engine6.CACHED_FUNCTIONS6)

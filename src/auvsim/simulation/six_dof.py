@@ -4,7 +4,8 @@
 fourth-order Runge-Kutta method at a fixed step under a linear state-feedback law
 (:class:`LinearFeedback6`, which a constant force is a special case of), in a constant current.
 Both engines run the same kernels: ``path="reference"`` calls them as plain Python,
-``path="compiled"`` (the default) compiles them with Numba.  Every run stops at the divergence
+``path="compiled"`` (the default) runs them compiled by Numba and cached on disk
+(:mod:`auvsim.simulation.engine6`).  Every run stops at the divergence
 envelope (:data:`ENVELOPE6`) or where the Euler angles become singular, and says so in its result;
 :func:`simulate6_batch` runs many on a pool of threads, a failure being one row of the results.
 """
@@ -21,9 +22,9 @@ import numpy as np
 
 from auvsim.core.config import as_array, as_float
 from auvsim.core.errors import ConfigError, ConfigTypeError
-from auvsim.core.kernels import block_layout, compiled, kernel
 from auvsim.simulation.limits import DIVERGENCE_LIMITS
-from auvsim.vehicles.kernels6 import WORK6, pack_model6, rhs6_kernel
+from auvsim.simulation.integrate6 import integrate6
+from auvsim.vehicles.kernels6 import WORK6, pack_model6
 from auvsim.vehicles.model6 import MAX_PITCH, STATE6_NAMES, Model6
 
 __all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "ENVELOPE6", "MAX_STEPS6", "MAX_RECORDS6",
@@ -40,8 +41,6 @@ MAX_RECORDS6 = 2 * 10**6
 MAX_BATCH_RECORDS6 = 10**7
 #: The engines, by name.
 PATHS6 = ("compiled", "reference")
-LAW6 = block_layout(tau0=6, K=72, x_ref=12, x_ref_rate=12)
-_TAU0, _K, _XREF, _XRATE = LAW6["tau0"], LAW6["K"], LAW6["x_ref"], LAW6["x_ref_rate"]
 _STATUS = {0: "the run reached its end", 1: "pitch beyond the Euler angles' limit of +-89 deg",
            2: "the state left the divergence envelope",
            3: "a stage of the RK4 step left the model's range (pitch beyond 89 deg) while the state had not: "
@@ -76,110 +75,11 @@ class LinearFeedback6:
         return np.concatenate([self.tau0, np.ravel(self.K), self.x_ref, self.x_ref_rate])
 
 
-@kernel
-def linear_feedback(q, t, x, tau, e):
-    """``tau = tau0 + K (x_ref + rate t - x)`` into ``tau[0:6]``, the heading error wrapped to [-pi, pi).
-
-    ``e`` is scratch for the 12 errors.
-    """
-    for j in range(12):
-        e[j] = q[_XREF + j] + q[_XRATE + j] * t - x[j]
-    e[5] = (e[5] + math.pi) % (2.0 * math.pi) - math.pi
-    for i in range(6):
-        s = q[_TAU0 + i]
-        for j in range(12):
-            s += q[_K + 12 * i + j] * e[j]
-        tau[i] = s
-
-
-@kernel
-def _stage_status(X, k1, dt):
-    """Status of a stage beyond the pitch limit: 1 when the pitch rate takes the state there within the
-    step anyway (a real approach to the singularity), 3 when only the step's extrapolation does."""
-    if abs(X[4]) + abs(k1[4]) * dt >= MAX_PITCH:
-        return 1
-    return 3
-
-
-@kernel
-def integrate6(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
-    """RK4 from ``x0`` for ``n_steps``; every ``record_every`` steps, and after the last, a row ``[t, x, tau]``.
-
-    ``w`` is scratch: 12 x 6 for the state and the stages, 6 for tau, 12 for the law's errors, then
-    the model's work slots.
-    Returns ``(status, steps, rows)``: status 0 done, 1 pitch singular, 2 outside ``limits``, 3 a stage
-    of a step singular (the step too large); the rows of ``records`` written.
-    """
-    X = w[0:12]
-    S = w[12:24]
-    k1 = w[24:36]
-    k2 = w[36:48]
-    k3 = w[48:60]
-    k4 = w[60:72]
-    tau = w[72:78]
-    e = w[78:90]
-    scratch = w[90:]
-    for i in range(12):
-        X[i] = x0[i]
-    linear_feedback(q, 0.0, X, tau, e)
-    records[0, 0] = 0.0
-    for i in range(12):
-        records[0, 1 + i] = X[i]
-    for i in range(6):
-        records[0, 13 + i] = tau[i]
-    row = 1
-    for n in range(n_steps):
-        t = n * dt
-        linear_feedback(q, t, X, tau, e)
-        if rhs6_kernel(p, X, tau, Vc, k1, scratch) != 0:
-            return 1, n, row
-        for i in range(12):
-            S[i] = X[i] + 0.5 * dt * k1[i]
-        linear_feedback(q, t + 0.5 * dt, S, tau, e)
-        if rhs6_kernel(p, S, tau, Vc, k2, scratch) != 0:
-            return _stage_status(X, k1, dt), n, row
-        for i in range(12):
-            S[i] = X[i] + 0.5 * dt * k2[i]
-        linear_feedback(q, t + 0.5 * dt, S, tau, e)
-        if rhs6_kernel(p, S, tau, Vc, k3, scratch) != 0:
-            return _stage_status(X, k1, dt), n, row
-        for i in range(12):
-            S[i] = X[i] + dt * k3[i]
-        linear_feedback(q, t + dt, S, tau, e)
-        if rhs6_kernel(p, S, tau, Vc, k4, scratch) != 0:
-            return _stage_status(X, k1, dt), n, row
-        for i in range(12):
-            X[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        for i in range(12):
-            if not abs(X[i]) <= limits[i]:
-                return 2, n + 1, row
-        if (n + 1) % record_every == 0 or n + 1 == n_steps:
-            linear_feedback(q, t + dt, X, tau, e)
-            records[row, 0] = (n + 1) * dt
-            for i in range(12):
-                records[row, 1 + i] = X[i]
-            for i in range(6):
-                records[row, 13 + i] = tau[i]
-            row += 1
-    return 0, n_steps, row
-
-
-_ENGINE: list = []
-
-
 def _compiled_engine():
-    """``integrate6`` compiled, releasing the GIL (built on first use, about 10 s)."""
-    if not _ENGINE:
-        from numba import njit
+    """The compiled engine (:func:`auvsim.simulation.engine6.advance6`), imported on first use."""
+    from auvsim.simulation.engine6 import advance6
 
-        step = compiled(integrate6)
-
-        @njit(nogil=True)
-        def run(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
-            return step(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w)
-
-        _ENGINE.append(run)
-    return _ENGINE[0]
+    return advance6
 
 
 @dataclass(frozen=True, eq=False)
