@@ -140,8 +140,12 @@ def load_toml(block: Block, cwd: Path) -> None:
     data = tomllib.loads(block.body)
     path = cwd / f"{block.path.stem}-{block.line}.toml"
     path.write_text(block.body, encoding="utf-8")
-    if data.get("dof") == 6:
+    if data.get("dof") == 6 and "rigid_body" in data:
         load_vehicle6(path)
+    elif data.get("dof") == 6:
+        from auvsim.simulation.scenario6 import load_scenario6
+
+        load_scenario6(path)
     elif "rigid_body" in data:
         load_vehicle(path)
     elif "sweep" in data:

@@ -100,6 +100,12 @@ def run(args: argparse.Namespace) -> int:
     from auvsim.simulation.simulator import simulate
     from auvsim.cli import EXIT_DIVERGED, EXIT_FIGURES, EXIT_OK, _check_out
 
+    from auvsim.simulation.scenario6 import is_scenario6
+
+    if is_scenario6(args.scenario):  # a 6-DOF scenario: its own runner and files
+        from auvsim.cli.simulate6 import run6
+
+        return run6(args, default_out_dir, _cli_wording)
     _check_out(args.out)
     scenario = scenario_from_args(args)
     out_dir = Path(args.out) if args.out is not None else default_out_dir(scenario.name)

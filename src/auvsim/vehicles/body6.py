@@ -277,17 +277,24 @@ def vehicle6_presets() -> list[str]:
     return preset_names("vehicles6")
 
 
-def vehicle_to_toml6(v: Vehicle6) -> str:
-    """``v`` as a 6-DOF vehicle file (SNAME signs) that :func:`load_vehicle6` reads back equal."""
+def vehicle_to_toml6(v: Vehicle6, table: str | None = None) -> str:
+    """``v`` as a 6-DOF vehicle file (SNAME signs) that :func:`load_vehicle6` reads back equal.
+
+    With ``table``, the vehicle is written as that table of a larger file (``[vehicle]``,
+    ``[vehicle.rigid_body]``, ...), as a scenario holds it inline.
+    """
     import json
 
     def num(x: float) -> str:
         return repr(float(x))
 
-    lines = [f"name = {json.dumps(v.name)}", f"description = {json.dumps(v.description)}", "dof = 6",
-             'convention = "fossen"', "", "[rigid_body]", f"m = {num(v.m)}", f"W = {num(v.W)}", f"B = {num(v.B)}",
+    prefix = f"{table}." if table else ""
+    lines = [f"[{table}]"] if table else []
+    lines += [f"name = {json.dumps(v.name)}", f"description = {json.dumps(v.description)}", "dof = 6",
+              'convention = "fossen"', "", f"[{prefix}rigid_body]", f"m = {num(v.m)}", f"W = {num(v.W)}",
+              f"B = {num(v.B)}",
              f"r_g = [{', '.join(map(num, v.r_g))}]", f"r_b = [{', '.join(map(num, v.r_b))}]",
              "inertia = [" + ", ".join("[" + ", ".join(map(num, row)) + "]" for row in v.inertia) + "]"]
     for section in ("added_mass", "hydrodynamics"):
-        lines += ["", f"[{section}]", *(f"{k} = {num(x)}" for k, x in getattr(v, section).items())]
+        lines += ["", f"[{prefix}{section}]", *(f"{k} = {num(x)}" for k, x in getattr(v, section).items())]
     return "\n".join(lines) + "\n"

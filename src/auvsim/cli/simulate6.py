@@ -1,0 +1,47 @@
+"""``auvsim simulate`` for a 6-DOF scenario (a ``dof = 6`` file or a preset such as ``remus-turn``).
+
+Called by :mod:`auvsim.cli.simulate` when the scenario is a 6-DOF one: runs it, writes
+``timeseries.csv``, ``summary.json`` and its figures, prints a summary.  Exit codes as for a 4-DOF
+run: 0, 2 for bad input, 3 when the run diverged (its partial data are written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["run6"]
+
+
+def run6(args: argparse.Namespace, default_out_dir, cli_wording) -> int:
+    """Run the 6-DOF scenario of ``args``; return the exit code.
+
+    ``default_out_dir(name)`` and ``cli_wording(exc)`` are :mod:`auvsim.cli.simulate`'s, passed in so
+    that the two modules do not import each other.
+    """
+    from auvsim.cli import EXIT_DIVERGED, EXIT_OK, _check_out
+    from auvsim.io.outdir import OutputDirectoryError, check_output_dir
+    from auvsim.io.results6 import metrics6, write_results6
+    from auvsim.simulation.scenario6 import load_scenario6
+
+    _check_out(args.out)
+    scenario = load_scenario6(args.scenario, settings=args.settings or ())
+    out_dir = Path(args.out) if args.out is not None else default_out_dir(scenario.name)
+    try:
+        check_output_dir(out_dir, force=args.force)
+    except OutputDirectoryError as exc:
+        raise cli_wording(exc) from None
+    run = scenario.run()
+    files = write_results6(run, scenario, out_dir, force=args.force, figures=args.figures)
+    if not args.quiet:
+        m = metrics6(run)
+        print(f"{scenario.name}: {scenario.vehicle.name}, 6-DOF, {run.t[-1]:g} s on the {run.path} path: {run.message}")
+        print(f"  final position   ({m['final_x']:.4g}, {m['final_y']:.4g}, {m['final_z']:.4g}) m")
+        print(f"  final speed      {m['final_speed']:.4g} m/s, yaw rate {m['final_r']:.4g} rad/s")
+        print(f"  largest roll     {m['max_abs_roll']:.4g} rad, pitch {m['max_abs_pitch']:.4g} rad")
+        print(f"results: {out_dir} ({len(files)} files)")
+    if not run.success:
+        print(f"auvsim: run diverged: {run.message}; partial results in {out_dir}", file=sys.stderr)
+        return EXIT_DIVERGED
+    return EXIT_OK

@@ -1,0 +1,220 @@
+"""A 6-DOF scenario: a vehicle, an initial state, an autopilot and a current, from a ``dof = 6`` file.
+
+The autopilot (:class:`Autopilot6`) holds a surge speed, a heading (turning at ``heading_rate``), a
+depth and zero pitch with the feedback gains of :data:`AUTOPILOT_GAINS`, commanding ideal
+generalised forces: it is the closed loop of ``auvsim compare-models``, with the drag and the net
+buoyancy fed forward.  Files::
+
+    dof = 6
+    name = "remus-turn"
+    vehicle = "remus100"          # a 6-DOF preset or file
+    duration = 120.0              # s
+    dt = 0.01                     # s, RK4
+    record_every = 10
+    [x0]                          # any of x y z phi theta psi u v w p q r (SI, radians)
+    u = 1.5
+    [autopilot]                   # speed [m/s], heading [rad], heading_rate [rad/s], depth [m], gains
+    speed = 1.5
+    heading_rate = 0.05
+    [current]
+    velocity = [0.0, 0.3, 0.0]    # earth-fixed north, east, down [m/s]
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from auvsim.core.config import (FrozenMap, as_float, as_vector, check_keys, preset_names, read_toml,
+                                resolve_preset)
+from auvsim.core.errors import ConfigError, ConfigTypeError, suggest
+from auvsim.simulation.settings import parse_setting
+from auvsim.simulation.six_dof import PATHS6, LinearFeedback6, Run6, simulate6
+from auvsim.vehicles.body6 import Vehicle6, load_vehicle6, vehicle_to_toml6
+from auvsim.vehicles.model6 import STATE6_NAMES, model6
+
+__all__ = ["Scenario6", "Autopilot6", "AUTOPILOT_GAINS", "load_scenario6", "scenario6_presets", "is_scenario6",
+           "scenario6_to_toml"]
+
+#: Feedback gains of the autopilot: surge [N s/m], heading [N m/rad, N m s/rad], depth [N/m, N s/m], pitch
+#: hold [N m/rad, N m s/rad].  The pitch hold must beat the Munk moment of REMUS 100 at cruise, about
+#: 54 N m per radian of angle of attack, and the heading loop its yaw instability (+1.0 1/s).
+AUTOPILOT_GAINS = MappingProxyType({"k_u": 20.0, "k_psi": 100.0, "k_r": 40.0, "k_z": 30.0, "k_w": 40.0,
+                                    "k_theta": 300.0, "k_q": 60.0})
+TOP_KEYS = ("dof", "name", "description", "vehicle", "duration", "dt", "record_every", "path", "x0", "autopilot",
+            "current")
+AUTOPILOT_KEYS = ("speed", "heading", "heading_rate", "depth", "gains")
+
+
+@dataclass(frozen=True)
+class Autopilot6:
+    """Hold ``speed`` [m/s], ``heading`` [rad] turning at ``heading_rate`` [rad/s], ``depth`` [m], zero pitch."""
+
+    speed: float = 1.5
+    heading: float = 0.0
+    heading_rate: float = 0.0
+    depth: float = 0.0
+    gains: Mapping[str, float] = field(default_factory=lambda: dict(AUTOPILOT_GAINS))
+
+    def __post_init__(self):
+        object.__setattr__(self, "speed", as_float(self.speed, "autopilot.speed", max_abs=100.0))
+        object.__setattr__(self, "heading", as_float(self.heading, "autopilot.heading", max_abs=1e3))
+        object.__setattr__(self, "heading_rate", as_float(self.heading_rate, "autopilot.heading_rate", max_abs=10.0))
+        object.__setattr__(self, "depth", as_float(self.depth, "autopilot.depth", max_abs=1e4))
+        if not isinstance(self.gains, Mapping):
+            raise ConfigTypeError("autopilot.gains must be a table of gains", field="autopilot.gains")
+        check_keys(self.gains, AUTOPILOT_GAINS, "autopilot.gains")
+        gains = dict(AUTOPILOT_GAINS)
+        gains.update({k: as_float(v, f"autopilot.gains.{k}", nonneg=True, max_abs=1e9) for k, v in self.gains.items()})
+        object.__setattr__(self, "gains", FrozenMap(gains))
+
+    def law(self, vehicle: Vehicle6) -> LinearFeedback6:
+        """The linear feedback this autopilot is, for ``vehicle`` (its surge drag and net buoyancy fed forward)."""
+        g, u = self.gains, self.speed
+        K = np.zeros((6, 12))
+        K[0, 6] = g["k_u"]
+        K[2, 2], K[2, 8] = g["k_z"], g["k_w"]
+        K[4, 4], K[4, 10] = g["k_theta"], g["k_q"]
+        K[5, 5], K[5, 11] = g["k_psi"], g["k_r"]
+        drag = vehicle.hydrodynamics.get("X_uu", 0.0) * u * abs(u) + vehicle.hydrodynamics.get("X_u", 0.0) * u
+        x_ref = np.zeros(12)
+        x_ref[2], x_ref[5], x_ref[6], x_ref[11] = self.depth, self.heading, u, self.heading_rate
+        rate = np.zeros(12)
+        rate[5] = self.heading_rate
+        return LinearFeedback6(tau0=(-drag, 0.0, vehicle.B - vehicle.W, 0.0, 0.0, 0.0), K=K, x_ref=x_ref,
+                               x_ref_rate=rate)
+
+
+@dataclass(frozen=True)
+class Scenario6:
+    """A 6-DOF run: vehicle, initial state, length, step, recording, autopilot (or none), current."""
+
+    vehicle: Vehicle6
+    x0: tuple = (0.0,) * 12
+    duration: float = 60.0
+    dt: float = 0.01
+    record_every: int = 1
+    autopilot: Autopilot6 | None = None
+    current: tuple = (0.0, 0.0, 0.0)
+    path: str = "compiled"
+    name: str = "scenario6"
+    description: str = ""
+
+    def __post_init__(self):
+        if not isinstance(self.vehicle, Vehicle6):
+            raise ConfigTypeError(f"vehicle must be a 6-DOF vehicle, got {type(self.vehicle).__name__}",
+                                  field="vehicle")
+        object.__setattr__(self, "x0", as_vector(self.x0, "x0", 12))
+        object.__setattr__(self, "current", as_vector(self.current, "current.velocity", 3))
+        if self.autopilot is not None and not isinstance(self.autopilot, Autopilot6):
+            raise ConfigTypeError("autopilot must be an Autopilot6", field="autopilot")
+        if self.path not in PATHS6:
+            raise ConfigError(f"path must be one of {', '.join(PATHS6)}, got {self.path!r}", field="path")
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigTypeError(f"name must be a non-empty string, got {self.name!r}", field="name")
+
+    def replace(self, **changes: Any) -> Scenario6:
+        return dataclasses.replace(self, **changes)
+
+    def run(self, path: str | None = None) -> Run6:
+        """Simulate it (:func:`auvsim.simulation.six_dof.simulate6`)."""
+        law = self.autopilot.law(self.vehicle) if self.autopilot is not None else None
+        return simulate6(model6(self.vehicle), self.x0, self.duration, self.dt, law, current=self.current,
+                         record_every=self.record_every, path=path or self.path)
+
+
+def _set(data: dict, key: str, value: Any) -> None:
+    parts = key.split(".")
+    if parts[0] not in TOP_KEYS:
+        raise ConfigError(f"unknown 6-DOF scenario key '{key}'{suggest(parts[0], TOP_KEYS)}", field=key)
+    node = data
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            raise ConfigError(f"'{key}': {part} is not a table", field=key)
+    node[parts[-1]] = value
+
+
+def scenario6_from_dict(data: Mapping[str, Any], base: Path | None = None) -> Scenario6:
+    """Build a :class:`Scenario6` from the tables of a ``dof = 6`` scenario file."""
+    if not isinstance(data, Mapping):
+        raise ConfigTypeError("a 6-DOF scenario must be a table", field="scenario")
+    check_keys(data, TOP_KEYS, "")
+    if data.get("dof") != 6:
+        raise ConfigError(f"dof must be 6 for a 6-DOF scenario, got {data.get('dof')!r}", field="dof")
+    vehicle = data.get("vehicle", "remus100")
+    if isinstance(vehicle, str) and base is not None and vehicle not in preset_names("vehicles6"):
+        vehicle = str(base / vehicle) if not Path(vehicle).is_absolute() else vehicle
+    if isinstance(vehicle, Mapping):
+        from auvsim.vehicles.body6 import vehicle6_from_dict
+
+        vehicle = vehicle6_from_dict(vehicle)
+    else:
+        vehicle = load_vehicle6(vehicle)
+    x0 = data.get("x0", {})
+    check_keys(x0, STATE6_NAMES, "x0")
+    state = [as_float(x0.get(k, 0.0), f"x0.{k}") for k in STATE6_NAMES]
+    autopilot = data.get("autopilot")
+    if autopilot is not None:
+        check_keys(autopilot, AUTOPILOT_KEYS, "autopilot")
+        autopilot = Autopilot6(**autopilot)
+    current = data.get("current", {})
+    check_keys(current, ("velocity",), "current")
+    record_every = data.get("record_every", 1)
+    if isinstance(record_every, bool) or not isinstance(record_every, int):
+        raise ConfigTypeError(f"record_every must be an integer, got {record_every!r}", field="record_every")
+    return Scenario6(vehicle=vehicle, x0=state, duration=as_float(data.get("duration", 60.0), "duration", positive=True),
+                     dt=as_float(data.get("dt", 0.01), "dt", positive=True), record_every=record_every,
+                     autopilot=autopilot, current=current.get("velocity", (0.0, 0.0, 0.0)),
+                     path=data.get("path", "compiled"), name=data.get("name", "scenario6"),
+                     description=data.get("description", ""))
+
+
+def load_scenario6(name_or_path: str | Path, settings: Iterable[str] = ()) -> Scenario6:
+    """A shipped 6-DOF scenario or a ``dof = 6`` file, with ``--set key=value`` settings applied."""
+    path = resolve_preset(name_or_path, "scenarios6", label="6-DOF scenario")
+    data = copy.deepcopy(read_toml(path))
+    for text in settings:
+        _set(data, *parse_setting(text))
+    return scenario6_from_dict(data, base=path.parent)
+
+
+def scenario6_presets() -> list[str]:
+    """Names of the shipped 6-DOF scenarios."""
+    return preset_names("scenarios6")
+
+
+def is_scenario6(name_or_path: Any) -> bool:
+    """True for a 6-DOF scenario preset or a readable file with ``dof = 6``."""
+    if not isinstance(name_or_path, (str, Path)):
+        return False
+    if str(name_or_path) in scenario6_presets():
+        return True
+    path = Path(name_or_path)
+    try:
+        return path.is_file() and read_toml(path).get("dof") == 6 and "rigid_body" not in read_toml(path)
+    except (ConfigError, OSError, ValueError):
+        return False
+
+
+def scenario6_to_toml(s: Scenario6) -> str:
+    """``s`` as a 6-DOF scenario file, its vehicle inline, that :func:`load_scenario6` reads back equal."""
+    lines = ["dof = 6", f"name = {json.dumps(s.name)}", f"description = {json.dumps(s.description)}",
+             f"duration = {s.duration!r}", f"dt = {s.dt!r}", f"record_every = {s.record_every}",
+             f"path = {json.dumps(s.path)}", "", "[x0]", *(f"{k} = {x!r}" for k, x in zip(STATE6_NAMES, s.x0)),
+             "", "[current]", f"velocity = [{', '.join(repr(x) for x in s.current)}]"]
+    if s.autopilot is not None:
+        a = s.autopilot
+        lines += ["", "[autopilot]", f"speed = {a.speed!r}", f"heading = {a.heading!r}",
+                  f"heading_rate = {a.heading_rate!r}", f"depth = {a.depth!r}", "", "[autopilot.gains]",
+                  *(f"{k} = {x!r}" for k, x in a.gains.items())]
+    lines += ["", vehicle_to_toml6(s.vehicle, table="vehicle").rstrip()]
+    return "\n".join(lines) + "\n"
