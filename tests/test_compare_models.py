@@ -22,36 +22,38 @@ def test_a_vehicle_with_nothing_out_of_the_plane_gives_the_same_run(manoeuvre):
     assert c.worst()["position"] < 1e-4 and c.worst()["heading"] < 1e-4
 
 
-def test_the_straight_run_s_drift_is_the_net_buoyancy_s():
-    """docs/reduction.md: with B = W nothing drives heave or pitch in the straight run, and the two models agree."""
-    worst = compare_models(REMUS.replace(B=REMUS.W), manoeuvre="straight", duration=60.0).worst()
-    assert worst["position"] < 1e-9 and worst["pitch"] == 0.0
-
-
 def test_remus100_drifts_most_in_a_depth_change():
-    """The numbers of docs/six_dof.md (largest drift over 120 s)."""
+    """The numbers of docs/reduction.md (largest drift over 120 s)."""
     worst = {m: compare_models(REMUS, manoeuvre=m, duration=120.0).worst() for m in ("straight", "turn", "depth")}
-    assert worst["straight"]["position"] == pytest.approx(0.027, abs=0.002)
+    assert worst["straight"]["position"] < 1e-9 and worst["straight"]["pitch"] == 0.0  # trimmed: nothing to differ
+    assert worst["turn"]["position"] == pytest.approx(0.025, abs=0.002)
     assert worst["turn"]["roll"] == pytest.approx(0.011, abs=0.001)
-    assert worst["depth"]["position"] == pytest.approx(1.41, abs=0.02)
-    assert compare_models(REMUS, manoeuvre="depth", duration=120.0).final()["position"] == pytest.approx(1.35, abs=0.01)
-    assert worst["depth"]["pitch"] == pytest.approx(0.14, abs=0.005)
+    assert worst["depth"]["position"] == pytest.approx(1.47, abs=0.02)
+    assert worst["depth"]["pitch"] == pytest.approx(0.142, abs=0.005)
     # the runs reach their targets: the turn turns at 0.05 rad/s, the depth change reaches 10 m
     turn = compare_models(REMUS, manoeuvre="turn", duration=120.0)
     assert turn.x6[-1, 11] == pytest.approx(0.05, abs=1e-3) and turn.x4[-1, 7] == pytest.approx(0.05, abs=1e-3)
     depth = compare_models(REMUS, manoeuvre="depth", duration=120.0)
-    assert depth.x6[-1, 2] == pytest.approx(10.0, abs=0.5) and depth.x4[-1, 2] == pytest.approx(10.0, abs=0.5)
+    assert depth.x6[-1, 2] == pytest.approx(10.0, abs=0.01) and depth.x4[-1, 2] == pytest.approx(10.0, abs=0.01)
+    assert depth.final()["position"] == pytest.approx(1.41, abs=0.01)
+
+
+def test_a_scenario_is_compared_with_its_own_autopilot_and_current():
+    c = compare_models("remus-turn")
+    assert c.success and c.manoeuvre == "remus-turn" and c.t[-1] == 120.0
+    assert c.worst()["roll"] > 0.05  # in the current the turn heels far more than in still water
 
 
 def test_a_pitch_hold_too_weak_for_the_munk_moment_ends_the_run_with_a_message():
-    c = compare_models(REMUS, manoeuvre="straight", duration=120.0, gains={"k_theta": 10.0, "k_q": 5.0})
-    assert not c.success and "reached 80 deg of pitch" in c.message and c.t[-1] < 120.0
+    c = compare_models(REMUS, manoeuvre="depth", duration=120.0, gains={"k_theta": 10.0, "k_q": 5.0})
+    assert not c.success and "pitch beyond the Euler angles' limit" in c.message and c.t[-1] < 120.0
+    assert np.all(np.isfinite(c.x6))
 
 
 @pytest.mark.parametrize("kwargs, field", [({"manoeuvre": "loop"}, "manoeuvre"), ({"duration": 1e5}, "duration"),
                                            ({"dt_out": 1e-6}, "dt_out"), ({"dt_out": 500.0}, "dt_out"),
-                                           ({"gains": {"k_x": 1.0}}, "gains.k_x"),
-                                           ({"speed": -1.0}, "speed")])
+                                           ({"gains": {"k_x": 1.0}}, "autopilot.gains.k_x"),
+                                           ({"gains": [1.0]}, "gains"), ({"speed": -1.0}, "speed")])
 def test_bad_options_are_named(kwargs, field):
     with pytest.raises(ConfigError) as info:
         compare_models(REMUS, **kwargs)
@@ -82,10 +84,18 @@ def test_the_cli_writes_the_data_before_the_figure_and_keeps_foreign_files(tmp_p
 
 
 def test_the_paper_s_rates_say_nothing_about_remus_roll_and_pitch():
-    """docs/reduction.md: straight and in the depth change Eq. (5)-(8) give p = q = 0 while the 6-DOF body
-    pitches; in the turn they are undefined or demand rates far beyond the 6-DOF body's."""
-    for manoeuvre, pitching in (("straight", 0.01), ("depth", 0.1)):
-        summary = compare_models(REMUS, manoeuvre=manoeuvre, duration=60.0).paper_summary()
-        assert summary["paper_p_max"] == 0.0 and summary["paper_q_max"] == 0.0 and summary["q_max"] > pitching
-    turn = compare_models(REMUS, manoeuvre="turn", duration=60.0).paper_summary()
-    assert turn["defined_share"] < 0.5 and turn["paper_q_max"] > 1000 * turn["q_max"]
+    """docs/reduction.md: straight and in the turn (w = 0) Eq. (5)-(8) are singular; in the depth change they
+    give p = q = 0 while the 6-DOF body pitches at up to 0.28 rad/s."""
+    for manoeuvre in ("straight", "turn"):
+        assert compare_models(REMUS, manoeuvre=manoeuvre, duration=60.0).paper_summary()["defined_share"] == 0.0
+    depth = compare_models(REMUS, manoeuvre="depth", duration=60.0).paper_summary()
+    assert depth["defined_share"] > 0.9 and depth["paper_p_max"] == 0.0 and depth["paper_q_max"] == 0.0
+    assert depth["q_max"] == pytest.approx(0.28, abs=0.01)
+
+
+def test_a_scenario_without_an_autopilot_is_refused():
+    from auvsim.simulation.scenario6 import load_scenario6
+
+    with pytest.raises(ConfigError) as info:
+        compare_models(load_scenario6("remus-turn").replace(autopilot=None))
+    assert info.value.field == "autopilot"

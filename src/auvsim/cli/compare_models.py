@@ -1,4 +1,4 @@
-"""``auvsim compare-models VEHICLE``: the 6-DOF model against its 4-DOF truncation, same closed loop.
+"""``auvsim compare-models VEHICLE|SCENARIO``: the 6-DOF model against its 4-DOF truncation, same closed loop.
 
 Prints, for each manoeuvre, the largest drift of position, heading, speeds and the 6-DOF roll and
 pitch, and writes ``comparison.csv`` and ``comparison.png`` to ``--out``.  Exit code 0, 3 when a run
@@ -21,9 +21,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                      "run, a steady turn and a depth change under the same closed loop, and report how far "
                      "their positions, headings and speeds drift apart (docs/six_dof.md)."),
     )
-    p.add_argument("vehicle", metavar="VEHICLE", help="6-DOF vehicle preset (remus100) or file with dof = 6")
+    p.add_argument("vehicle", metavar="VEHICLE|SCENARIO",
+                   help="a 6-DOF vehicle (remus100), run through the manoeuvres, or a 6-DOF scenario (remus-turn)")
     p.add_argument("--manoeuvre", action="append", metavar="NAME",
-                   help="straight, turn or depth (repeat for several; default: all three)")
+                   help="for a vehicle: straight, turn or depth (repeat for several; default: all three)")
     p.add_argument("--duration", type=float, default=120.0, help="length of each run [s] (default 120)")
     p.add_argument("--speed", type=float, default=1.5, help="surge speed [m/s] (default 1.5)")
     p.add_argument("--turn-rate", type=float, default=0.05, help="heading rate of the turn [rad/s] (default 0.05)")
@@ -36,15 +37,17 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run the comparisons, print the table, write the files; return the exit code."""
-    from pathlib import Path
-
-    from auvsim.analysis.compare_models import DRIFT_NAMES, MANOEUVRES, compare_models
-    from auvsim.cli import EXIT_DIVERGED, EXIT_OK, _check_out, in_flags
+    from auvsim.analysis.compare_models import MANOEUVRES, compare_models
+    from auvsim.cli import _check_out, in_flags
     from auvsim.core.errors import ConfigError, unknown_name
-    from auvsim.io.comparison import write_comparison
+    from auvsim.simulation.scenario6 import is_scenario6, load_scenario6
     from auvsim.vehicles.body6 import load_vehicle6
 
     _check_out(args.out)
+    if is_scenario6(args.vehicle):  # one 6-DOF scenario, with its own autopilot and current
+        scenario = load_scenario6(args.vehicle)
+        runs = [compare_models(scenario)]
+        return _report(args, runs, scenario.vehicle.name, scenario.duration)
     vehicle = load_vehicle6(args.vehicle)
     names = args.manoeuvre or list(MANOEUVRES)
     for name in names:  # all of them before the first run
@@ -57,9 +60,20 @@ def run(args: argparse.Namespace) -> int:
                                turn_rate=args.turn_rate, depth_change=args.depth_change) for m in names]
     except ConfigError as exc:
         raise in_flags(exc, flags) from None
-    out = Path(args.out) if args.out is not None else Path(f"compare-{vehicle.name}")
+    return _report(args, runs, vehicle.name, args.duration)
+
+
+def _report(args, runs, name: str, duration: float) -> int:
+    """Write the files of ``runs``, print the table; the exit code."""
+    from pathlib import Path
+
+    from auvsim.analysis.compare_models import DRIFT_NAMES
+    from auvsim.cli import EXIT_DIVERGED, EXIT_OK
+    from auvsim.io.comparison import write_comparison
+
+    out = Path(args.out) if args.out is not None else Path(f"compare-{name}")
     written = write_comparison(runs, out, force=args.force, figure=not args.no_figures)
-    print(f"{vehicle.name}: largest drift of the 4-DOF truncation from the 6-DOF model over {args.duration:g} s")
+    print(f"{name}: largest drift of the 4-DOF truncation from the 6-DOF model over {duration:g} s")
     print("  " + "manoeuvre".ljust(10) + "".join(f"{k} [{u}]".rjust(14) for k, u in DRIFT_NAMES.items()))
     for r in runs:
         worst = r.worst()
