@@ -99,3 +99,28 @@ def test_a_scenario_without_an_autopilot_is_refused():
     with pytest.raises(ConfigError) as info:
         compare_models(load_scenario6("remus-turn").replace(autopilot=None))
     assert info.value.field == "autopilot"
+
+
+def test_a_run_that_stops_at_once_is_a_result_not_a_crash(tmp_path):
+    from auvsim.simulation.scenario6 import load_scenario6
+
+    s = load_scenario6("remus-turn").replace(x0=(0, 0, 0, 0, 2.0, 0, 1.5, 0, 0, 0, 0, 0))
+    c = compare_models(s)
+    assert not c.success and c.t.size == 1 and "pitch beyond" in c.message
+
+
+def test_options_do_not_apply_to_a_scenario_and_names_are_quoted_in_the_csv(tmp_path, capsys):
+    import csv
+
+    from auvsim.io.comparison import write_comparison
+    from auvsim.simulation.scenario6 import load_scenario6
+
+    with pytest.raises(ConfigError) as info:
+        compare_models("remus-turn", duration=5.0)
+    assert info.value.field == "duration"
+    assert main(["compare-models", "remus-turn", "--duration", "5", "--out", str(tmp_path / "x")]) == 2
+    assert "--duration is an option of a vehicle's manoeuvres" in capsys.readouterr().err
+    c = compare_models(load_scenario6("remus-turn", settings=["duration=1", 'name="turn, port"']))
+    write_comparison([c], tmp_path / "q", figure=False)
+    rows = list(csv.reader((tmp_path / "q" / "comparison.csv").open()))
+    assert rows[1][0] == "turn, port" and len(rows[1]) == len(rows[0])

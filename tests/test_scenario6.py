@@ -76,3 +76,56 @@ def test_auvsim_simulate_writes_a_6dof_run_data_first_and_replaces_its_own_resul
     assert main(["simulate", "remus-turn", "--out", str(out), "--quiet", "--set", "dt=1.0"]) == 3
     assert "run diverged" in capsys.readouterr().err and not json.loads((out / "summary.json").read_text())["success"]
     assert is_scenario6(tmp_path / "again.toml") and not is_scenario6("paper-circle-2d")
+
+
+def test_a_description_that_is_not_text_is_refused_before_the_run(tmp_path, capsys):
+    path = tmp_path / "d.toml"
+    path.write_text("dof = 6\nduration = 2.0\ndescription = 1979-05-27\n")
+    with pytest.raises(ConfigError) as info:
+        load_scenario6(path)
+    assert info.value.field == "description"
+    assert main(["simulate", str(path), "--out", str(tmp_path / "o")]) == 2 and not (tmp_path / "o").exists()
+
+
+def test_a_vehicle_given_by_set_is_read_from_the_current_directory(tmp_path, monkeypatch):
+    from auvsim.vehicles.body6 import vehicle_to_toml6
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine.toml").write_text(vehicle_to_toml6(REMUS.replace(name="mine", B=REMUS.W)))
+    s = load_scenario6("remus-turn", settings=["vehicle=mine.toml"])
+    assert s.vehicle.B == REMUS.W
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "v.toml").write_text(vehicle_to_toml6(REMUS.replace(name="v")))
+    (tmp_path / "sub" / "s.toml").write_text('dof = 6\nvehicle = "v.toml"\nduration = 1.0\n')
+    assert load_scenario6(tmp_path / "sub" / "s.toml").vehicle.name == "v"  # the file's own: beside it
+
+
+def test_a_file_named_like_a_4dof_preset_does_not_shadow_it(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "lqr-line").write_text("dof = 6\nduration = 1.0\n")
+    assert not is_scenario6("lqr-line") and is_scenario6(tmp_path / "lqr-line")
+
+
+def test_every_surge_term_is_fed_forward():
+    """The X row of every term at the held speed, not only X_u and X_uu (here a drag written as x^2)."""
+    v = REMUS.replace(hydrodynamics={"X_u2": -1.62, "X_u": -0.5})
+    assert Autopilot6(speed=2.0).law(v).tau0[0] == pytest.approx(1.62 * 4 + 0.5 * 2)
+
+
+def test_a_figure_that_cannot_be_drawn_costs_nothing_else(tmp_path, monkeypatch, capsys):
+    import auvsim.io.results6 as results6
+
+    real = results6._figure
+
+    def broken(run, scenario, name):
+        if name == "states.png":
+            raise RuntimeError("no canvas")
+        return real(run, scenario, name)
+
+    monkeypatch.setattr(results6, "_figure", broken)
+    out = tmp_path / "o"
+    assert main(["simulate", "remus-turn", "--out", str(out), "--quiet", "--set", "duration=2"]) == 4
+    assert "figure states.png could not be drawn: RuntimeError: no canvas" in capsys.readouterr().err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["figures"] == {"trajectory_2d.png": "written", "states.png": "failed: RuntimeError: no canvas"}
+    assert (out / "timeseries.csv").stat().st_size > 0 and not (out / "states.png").exists()

@@ -173,3 +173,10 @@ def test_the_compiled_engine_is_cached_with_a_stamp_of_every_module_it_compiles(
     assert source_stamp(engine6.DEPENDENCY_MODULES6[1:]) != engine6.DEPENDENCY_STAMP6
     assert all(not isinstance(f._cache, type(None)) and type(f._cache).__name__ != "NullCache"
                for f in engine6.CACHED_FUNCTIONS6)
+
+
+def test_a_run_that_stops_records_its_last_accepted_state():
+    x0 = np.r_[0, 0, 0, 0, math.radians(80.0), 0, U0, 0, 0, 0, 1.0, 0]
+    r = simulate6(MODEL, x0, 10.0, 0.01, record_every=50)
+    assert r.status == 1 and r.t[-1] % 0.5 != 0.0  # between two regular samples
+    assert abs(r.x[-1, 4]) <= math.radians(89.0)

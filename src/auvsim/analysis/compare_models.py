@@ -144,10 +144,14 @@ def compare_models(target: Scenario6 | Vehicle6 | str = "remus100", manoeuvre: s
         For a vehicle: ``duration``, ``speed``, ``turn_rate``, ``depth_change``, ``dt_out``, ``gains``
         of :func:`manoeuvre_scenario`.
     """
-    if isinstance(target, Scenario6):
-        scenario = target
-    elif isinstance(target, (str, Path)) and is_scenario6(target):
-        scenario = load_scenario6(target)
+    if isinstance(target, Scenario6) or (isinstance(target, (str, Path)) and is_scenario6(target)):
+        if options:
+            name = sorted(options)[0]
+            raise ConfigError(f"{name} is an option of a vehicle's manoeuvres; a scenario sets its own", field=name)
+        scenario = target if isinstance(target, Scenario6) else load_scenario6(target)
+        if scenario.duration > MAX_DURATION:
+            raise ConfigError(f"duration must be at most {MAX_DURATION:g} s, got {scenario.duration:g}",
+                              field="duration")
     else:
         scenario = manoeuvre_scenario(target, manoeuvre, **options)
     if scenario.autopilot is None:
@@ -166,13 +170,17 @@ def compare_models(target: Scenario6 | Vehicle6 | str = "remus100", manoeuvre: s
         return tau[[0, 1, 2, 5]]
 
     x4_0 = np.asarray(scenario.x0)[[0, 1, 2, 5, 6, 7, 8, 11]]
-    s4 = solve_ivp(lambda t, x: trunc.rhs(t, x, force(t, x), scenario.current), (0.0, run6.t[-1]), x4_0,
-                   method="DOP853", rtol=1e-10, atol=1e-10, t_eval=run6.t)
-    n = min(run6.t.size, s4.t.size)
-    x6, x4 = run6.x[:n], s4.y[:, :n].T
-    success = bool(run6.success and s4.status == 0)
+    if run6.t.size > 1:
+        s4 = solve_ivp(lambda t, x: trunc.rhs(t, x, force(t, x), scenario.current), (0.0, run6.t[-1]), x4_0,
+                       method="DOP853", rtol=1e-10, atol=1e-10, t_eval=run6.t)
+        t4, y4, status4, message4 = np.asarray(s4.t), np.asarray(s4.y), s4.status, s4.message
+    else:  # the 6-DOF run stopped at its first step: compare the start alone
+        t4, y4, status4, message4 = run6.t, x4_0[:, None], 0, ""
+    n = min(run6.t.size, t4.size)
+    x6, x4 = run6.x[:n], y4[:, :n].T
+    success = bool(run6.success and status4 == 0)
     message = "both models ran to the end" if success else (
-        f"the 6-DOF model: {run6.message}" if not run6.success else f"the truncated model: {s4.message}")
+        f"the 6-DOF model: {run6.message}" if not run6.success else f"the truncated model: {message4}")
     drift = MappingProxyType({
         "position": np.linalg.norm(x6[:, :3] - x4[:, :3], axis=1),
         "heading": _wrap(x6[:, 5] - x4[:, 3]),

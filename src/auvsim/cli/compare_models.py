@@ -45,9 +45,16 @@ def run(args: argparse.Namespace) -> int:
 
     _check_out(args.out)
     if is_scenario6(args.vehicle):  # one 6-DOF scenario, with its own autopilot and current
+        given = [flag for flag, value, default in (("--manoeuvre", args.manoeuvre, None),
+                                                   ("--duration", args.duration, 120.0), ("--speed", args.speed, 1.5),
+                                                   ("--turn-rate", args.turn_rate, 0.05),
+                                                   ("--depth-change", args.depth_change, 10.0)) if value != default]
+        if given:
+            raise ConfigError(f"{given[0]} is an option of a vehicle's manoeuvres; scenario '{args.vehicle}' sets its "
+                              "own (use --set on auvsim simulate, or edit the scenario)", field="vehicle")
         scenario = load_scenario6(args.vehicle)
         runs = [compare_models(scenario)]
-        return _report(args, runs, scenario.vehicle.name, scenario.duration)
+        return _report(args, runs, scenario.name, scenario.duration)
     vehicle = load_vehicle6(args.vehicle)
     names = args.manoeuvre or list(MANOEUVRES)
     for name in names:  # all of them before the first run
@@ -74,15 +81,15 @@ def _report(args, runs, name: str, duration: float) -> int:
     out = Path(args.out) if args.out is not None else Path(f"compare-{name}")
     written = write_comparison(runs, out, force=args.force, figure=not args.no_figures)
     print(f"{name}: largest drift of the 4-DOF truncation from the 6-DOF model over {duration:g} s")
-    print("  " + "manoeuvre".ljust(10) + "".join(f"{k} [{u}]".rjust(14) for k, u in DRIFT_NAMES.items()))
+    print("  " + "manoeuvre".ljust(10) + " " + "".join(f"{k} [{u}]".rjust(14) for k, u in DRIFT_NAMES.items()))
     for r in runs:
         worst = r.worst()
-        print("  " + r.manoeuvre.ljust(10) + "".join(f"{worst[k]:14.4g}" for k in DRIFT_NAMES)
+        print("  " + r.manoeuvre.ljust(10) + " " + "".join(f"{worst[k]:14.4g}" for k in DRIFT_NAMES)
               + ("" if r.success else f"   ({r.message})"))
     print("the roll and pitch rates the paper's Eq. (5)-(8) imply along the truncated run, against the 6-DOF run's:")
     for r in runs:
         ps = r.paper_summary()
-        print(f"  {r.manoeuvre.ljust(10)}defined at {100 * ps['defined_share']:.3g} % of the times; largest "
+        print(f"  {r.manoeuvre.ljust(10)} defined at {100 * ps['defined_share']:.3g} % of the times; largest "
               f"|p| = {ps['paper_p_max']:.3g}, |q| = {ps['paper_q_max']:.3g} rad/s (6-DOF: {ps['p_max']:.3g}, "
               f"{ps['q_max']:.3g} rad/s)")
     print(f"wrote {', '.join(str(p) for p in written)}")

@@ -2,7 +2,9 @@
 
 Called by :mod:`auvsim.cli.simulate` when the scenario is a 6-DOF one: runs it, writes
 ``timeseries.csv``, ``summary.json`` and its figures, prints a summary.  Exit codes as for a 4-DOF
-run: 0, 2 for bad input, 3 when the run diverged (its partial data are written).
+run: 0, 2 for bad input, 3 when the run diverged (its partial data are written), 4 when a figure
+could not be drawn (the data are written).  The run is one compiled call, so Ctrl-C takes effect
+when it returns (a second or so for the presets).
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ def run6(args: argparse.Namespace, default_out_dir, cli_wording) -> int:
     ``default_out_dir(name)`` and ``cli_wording(exc)`` are :mod:`auvsim.cli.simulate`'s, passed in so
     that the two modules do not import each other.
     """
-    from auvsim.cli import EXIT_DIVERGED, EXIT_OK, _check_out
+    from auvsim.cli import EXIT_DIVERGED, EXIT_FIGURES, EXIT_OK, _check_out
+    from auvsim.io.figures import FigureError
     from auvsim.io.outdir import OutputDirectoryError, check_output_dir
     from auvsim.io.results6 import metrics6, write_results6
     from auvsim.simulation.scenario6 import load_scenario6
@@ -32,8 +35,14 @@ def run6(args: argparse.Namespace, default_out_dir, cli_wording) -> int:
         check_output_dir(out_dir, force=args.force)
     except OutputDirectoryError as exc:
         raise cli_wording(exc) from None
-    run = scenario.run()
-    files = write_results6(run, scenario, out_dir, force=args.force, figures=args.figures)
+    run = scenario.run()  # one compiled call: Ctrl-C is seen when it returns
+    failures: dict[str, str] = {}
+    try:
+        files = write_results6(run, scenario, out_dir, force=args.force, figures=args.figures)
+    except OutputDirectoryError as exc:  # the directory changed during the run
+        raise cli_wording(exc) from None
+    except FigureError as exc:
+        files, failures = exc.files, exc.failures
     if not args.quiet:
         m = metrics6(run)
         print(f"{scenario.name}: {scenario.vehicle.name}, 6-DOF, {run.t[-1]:g} s on the {run.path} path: {run.message}")
@@ -41,7 +50,13 @@ def run6(args: argparse.Namespace, default_out_dir, cli_wording) -> int:
         print(f"  final speed      {m['final_speed']:.4g} m/s, yaw rate {m['final_r']:.4g} rad/s")
         print(f"  largest roll     {m['max_abs_roll']:.4g} rad, pitch {m['max_abs_pitch']:.4g} rad")
         print(f"results: {out_dir} ({len(files)} files)")
+    for name, reason in failures.items():
+        print(f"auvsim: error: figure {name} could not be drawn: {reason}", file=sys.stderr)
     if not run.success:
         print(f"auvsim: run diverged: {run.message}; partial results in {out_dir}", file=sys.stderr)
         return EXIT_DIVERGED
+    if failures:
+        print(f"auvsim: the data is written to {out_dir}; {len(failures)} figure(s) missing "
+              f"(see {out_dir / 'summary.json'})", file=sys.stderr)
+        return EXIT_FIGURES
     return EXIT_OK

@@ -7,6 +7,7 @@ hold only these two files, unless ``force``; nothing else in it is touched.
 
 from __future__ import annotations
 
+import csv
 import io
 import os
 from collections.abc import Sequence
@@ -34,11 +35,11 @@ def _write_atomic(path: Path, data: bytes) -> None:
 def _csv(runs: Sequence[ModelComparison]) -> bytes:
     header = ["manoeuvre", "t", *(f"{k}_drift [{u}]" for k, u in DRIFT_NAMES.items())]
     out = io.StringIO()
-    out.write(",".join(header) + "\n")
+    writer = csv.writer(out, lineterminator="\n")  # a scenario's name may hold a comma or a quote
+    writer.writerow(header)
     for run in runs:
         columns = np.column_stack([run.t, *(run.drift[k] for k in DRIFT_NAMES)])
-        for row in columns:
-            out.write(run.manoeuvre + "," + ",".join(f"{x:.10g}" for x in row) + "\n")
+        writer.writerows([run.manoeuvre, *(f"{x:.10g}" for x in row)] for row in columns)
     return out.getvalue().encode()
 
 

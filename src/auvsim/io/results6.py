@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from auvsim.io.figures import FigureError, _reason
 from auvsim.io.outdir import SUMMARY_FILE, TIMESERIES_FILE, _plan, _put_data_in_place, _replace_file, _tidy
 from auvsim.simulation.scenario6 import Scenario6, scenario6_to_toml
 from auvsim.simulation.six_dof import Run6
@@ -86,16 +87,33 @@ def _summary_bytes(run, scenario, files, figures) -> bytes:
 
 def write_results6(run: Run6, scenario: Scenario6, out_dir: str | Path, *, force: bool = False,
                    figures: bool = True) -> list[Path]:
-    """Write the data, then the figures; return the paths written (see the module docstring)."""
+    """Write the data, then the figures; return the paths written (see the module docstring).
+
+    Raises
+    ------
+    FigureError
+        When a figure could not be drawn: the data and the other figures are written, and
+        ``summary.json`` says ``"failed: <reason>"`` for it.
+    """
     plan = _plan(out_dir, force)
     _tidy(plan)
     status = {name: "pending" for name in (FIGURES6 if figures else ())}
     files = [TIMESERIES_FILE, SUMMARY_FILE]
     _put_data_in_place(plan, timeseries6_csv(run).encode(), _summary_bytes(run, scenario, files, status))
+    failures = {}
     if figures:
         for name in FIGURES6:
-            _replace_file(plan.target, name, _figure(run, scenario, name))
+            try:
+                data = _figure(run, scenario, name)
+            except Exception as exc:  # noqa: BLE001 - a figure never costs the data: reported, not raised here
+                failures[name] = _reason(exc)
+                status[name] = "failed: " + failures[name]
+                continue
+            _replace_file(plan.target, name, data)
             status[name] = "written"
             files.append(name)
         _replace_file(plan.target, SUMMARY_FILE, _summary_bytes(run, scenario, files, status))
-    return [plan.given / name for name in files]
+    paths = [plan.given / name for name in files]
+    if failures:
+        raise FigureError(failures, paths)
+    return paths

@@ -37,6 +37,26 @@ def linear_feedback(q, t, x, tau, e):
 
 
 @kernel
+def _record(records, row, t, X, tau):
+    """Row ``[t, X, tau]`` at ``records[row]``; returns the next row."""
+    records[row, 0] = t
+    for i in range(12):
+        records[row, 1 + i] = X[i]
+    for i in range(6):
+        records[row, 13 + i] = tau[i]
+    return row + 1
+
+
+@kernel
+def _stop(status, q, n, dt, record_every, X, tau, e, records, row):
+    """Record the last accepted state (time ``n dt``) unless it is recorded already; ``(status, n, rows)``."""
+    if n % record_every != 0:
+        linear_feedback(q, n * dt, X, tau, e)
+        row = _record(records, row, n * dt, X, tau)
+    return status, n, row
+
+
+@kernel
 def _stage_status(X, k1, dt):
     """Status of a stage beyond the pitch limit: 1 when the pitch rate takes the state there within the
     step anyway (a real approach to the singularity), 3 when only the step's extrapolation does."""
@@ -66,32 +86,27 @@ def integrate6(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
     for i in range(12):
         X[i] = x0[i]
     linear_feedback(q, 0.0, X, tau, e)
-    records[0, 0] = 0.0
-    for i in range(12):
-        records[0, 1 + i] = X[i]
-    for i in range(6):
-        records[0, 13 + i] = tau[i]
-    row = 1
+    row = _record(records, 0, 0.0, X, tau)
     for n in range(n_steps):
         t = n * dt
         linear_feedback(q, t, X, tau, e)
         if rhs6_kernel(p, X, tau, Vc, k1, scratch) != 0:
-            return 1, n, row
+            return _stop(1, q, n, dt, record_every, X, tau, e, records, row)
         for i in range(12):
             S[i] = X[i] + 0.5 * dt * k1[i]
         linear_feedback(q, t + 0.5 * dt, S, tau, e)
         if rhs6_kernel(p, S, tau, Vc, k2, scratch) != 0:
-            return _stage_status(X, k1, dt), n, row
+            return _stop(_stage_status(X, k1, dt), q, n, dt, record_every, X, tau, e, records, row)
         for i in range(12):
             S[i] = X[i] + 0.5 * dt * k2[i]
         linear_feedback(q, t + 0.5 * dt, S, tau, e)
         if rhs6_kernel(p, S, tau, Vc, k3, scratch) != 0:
-            return _stage_status(X, k1, dt), n, row
+            return _stop(_stage_status(X, k1, dt), q, n, dt, record_every, X, tau, e, records, row)
         for i in range(12):
             S[i] = X[i] + dt * k3[i]
         linear_feedback(q, t + dt, S, tau, e)
         if rhs6_kernel(p, S, tau, Vc, k4, scratch) != 0:
-            return _stage_status(X, k1, dt), n, row
+            return _stop(_stage_status(X, k1, dt), q, n, dt, record_every, X, tau, e, records, row)
         for i in range(12):
             X[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         for i in range(12):
@@ -99,10 +114,5 @@ def integrate6(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
                 return 2, n + 1, row
         if (n + 1) % record_every == 0 or n + 1 == n_steps:
             linear_feedback(q, t + dt, X, tau, e)
-            records[row, 0] = (n + 1) * dt
-            for i in range(12):
-                records[row, 1 + i] = X[i]
-            for i in range(6):
-                records[row, 13 + i] = tau[i]
-            row += 1
+            row = _record(records, row, (n + 1) * dt, X, tau)
     return 0, n_steps, row

@@ -39,7 +39,7 @@ from auvsim.core.errors import ConfigError, ConfigTypeError, suggest
 from auvsim.simulation.settings import parse_setting
 from auvsim.simulation.six_dof import PATHS6, LinearFeedback6, Run6, simulate6
 from auvsim.vehicles.body6 import Vehicle6, load_vehicle6, vehicle_to_toml6
-from auvsim.vehicles.model6 import STATE6_NAMES, model6
+from auvsim.vehicles.model6 import STATE6_NAMES, _terms, hydrodynamic_forces, model6
 
 __all__ = ["Scenario6", "Autopilot6", "AUTOPILOT_GAINS", "load_scenario6", "scenario6_presets", "is_scenario6",
            "scenario6_to_toml"]
@@ -84,7 +84,9 @@ class Autopilot6:
         K[2, 2], K[2, 8] = g["k_z"], g["k_w"]
         K[4, 4], K[4, 10] = g["k_theta"], g["k_q"]
         K[5, 5], K[5, 11] = g["k_psi"], g["k_r"]
-        drag = vehicle.hydrodynamics.get("X_uu", 0.0) * u * abs(u) + vehicle.hydrodynamics.get("X_u", 0.0) * u
+        # the X row of every hydrodynamic term at nu = (u, 0, 0, 0, 0, 0): the drag of the held speed
+        # through still water (a current changes it; the proportional term takes up the rest)
+        drag = hydrodynamic_forces(_terms(vehicle), np.array([u, 0.0, 0.0, 0.0, 0.0, 0.0]))[0]
         x_ref = np.zeros(12)
         x_ref[2], x_ref[5], x_ref[6], x_ref[11] = self.depth, self.heading, u, self.heading_rate
         rate = np.zeros(12)
@@ -120,6 +122,13 @@ class Scenario6:
             raise ConfigError(f"path must be one of {', '.join(PATHS6)}, got {self.path!r}", field="path")
         if not isinstance(self.name, str) or not self.name:
             raise ConfigTypeError(f"name must be a non-empty string, got {self.name!r}", field="name")
+        if not isinstance(self.description, str):
+            raise ConfigTypeError(f"description must be a string, got {self.description!r}", field="description")
+        object.__setattr__(self, "duration", as_float(self.duration, "duration", positive=True))
+        object.__setattr__(self, "dt", as_float(self.dt, "dt", positive=True))
+        if isinstance(self.record_every, bool) or not isinstance(self.record_every, int) or self.record_every < 1:
+            raise ConfigError(f"record_every must be a positive integer, got {self.record_every!r}",
+                              field="record_every")
 
     def replace(self, **changes: Any) -> Scenario6:
         return dataclasses.replace(self, **changes)
@@ -144,7 +153,11 @@ def _set(data: dict, key: str, value: Any) -> None:
 
 
 def scenario6_from_dict(data: Mapping[str, Any], base: Path | None = None) -> Scenario6:
-    """Build a :class:`Scenario6` from the tables of a ``dof = 6`` scenario file."""
+    """Build a :class:`Scenario6` from the tables of a ``dof = 6`` scenario file.
+
+    A vehicle file named by a relative path is read from ``base`` (the scenario file's folder) when
+    given, else from the current directory.
+    """
     if not isinstance(data, Mapping):
         raise ConfigTypeError("a 6-DOF scenario must be a table", field="scenario")
     check_keys(data, TOP_KEYS, "")
@@ -179,12 +192,19 @@ def scenario6_from_dict(data: Mapping[str, Any], base: Path | None = None) -> Sc
 
 
 def load_scenario6(name_or_path: str | Path, settings: Iterable[str] = ()) -> Scenario6:
-    """A shipped 6-DOF scenario or a ``dof = 6`` file, with ``--set key=value`` settings applied."""
+    """A shipped 6-DOF scenario or a ``dof = 6`` file, with ``--set key=value`` settings applied.
+
+    The file's own vehicle path is relative to the file's folder; a vehicle given by ``--set`` is
+    relative to the current directory, as for a 4-DOF scenario.
+    """
     path = resolve_preset(name_or_path, "scenarios6", label="6-DOF scenario")
     data = copy.deepcopy(read_toml(path))
+    vehicle = data.get("vehicle")
+    if isinstance(vehicle, str) and vehicle not in preset_names("vehicles6") and not Path(vehicle).is_absolute():
+        data["vehicle"] = str(path.parent / vehicle)
     for text in settings:
         _set(data, *parse_setting(text))
-    return scenario6_from_dict(data, base=path.parent)
+    return scenario6_from_dict(data)
 
 
 def scenario6_presets() -> list[str]:
@@ -198,9 +218,16 @@ def is_scenario6(name_or_path: Any) -> bool:
         return False
     if str(name_or_path) in scenario6_presets():
         return True
+    from auvsim.simulation.scenario_file import scenario_presets
+
+    if str(name_or_path) in scenario_presets():  # a 4-DOF preset name wins over a file of that name
+        return False
     path = Path(name_or_path)
     try:
-        return path.is_file() and read_toml(path).get("dof") == 6 and "rigid_body" not in read_toml(path)
+        if not path.is_file():
+            return False
+        data = read_toml(path)
+        return data.get("dof") == 6 and "rigid_body" not in data
     except (ConfigError, OSError, ValueError):
         return False
 
