@@ -281,9 +281,12 @@ def test_scenarios_lists_the_presets_with_descriptions(capsys):
     assert main(["scenarios"]) == EXIT_OK
     lines = capsys.readouterr().out.splitlines()
     names = [line.split()[0] for line in lines]
-    assert names == scenario_presets() and set(PRESETS) <= set(names)
+    from auvsim.simulation.scenario6 import load_scenario6, scenario6_presets
+
+    assert names == scenario_presets() + scenario6_presets() and set(PRESETS) <= set(names)
     for line, name in zip(lines, names):
-        assert load_scenario(name).description in line
+        load = load_scenario6 if name in scenario6_presets() else load_scenario
+        assert load(name).description in line
 
 
 @pytest.mark.parametrize("name", scenario_presets())

@@ -129,3 +129,9 @@ def test_a_figure_that_cannot_be_drawn_costs_nothing_else(tmp_path, monkeypatch,
     summary = json.loads((out / "summary.json").read_text())
     assert summary["figures"] == {"trajectory_2d.png": "written", "states.png": "failed: RuntimeError: no canvas"}
     assert (out / "timeseries.csv").stat().st_size > 0 and not (out / "states.png").exists()
+
+
+def test_a_misspelt_6dof_preset_is_suggested_and_listed(capsys):
+    assert main(["simulate", "remus-tun"]) == 2
+    err = capsys.readouterr().err
+    assert "did you mean 'remus-turn'?" in err and "6-DOF: remus-depth-change, remus-turn" in err

@@ -33,7 +33,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return sub.add_parser(
         "scenarios",
         help="list the shipped scenario presets",
-        description="List the scenario presets shipped with auvsim, with their descriptions.",
+        description="List the scenario presets shipped with auvsim (4-DOF, then 6-DOF), with their descriptions.",
     )
 
 
@@ -42,8 +42,12 @@ def run(args: argparse.Namespace) -> int:
     from auvsim.simulation.scenario_file import load_scenario, scenario_presets
     from auvsim.cli import EXIT_OK
 
-    names = scenario_presets()
-    width = max((len(n) for n in names), default=0)
+    from auvsim.simulation.scenario6 import load_scenario6, scenario6_presets
+
+    names, names6 = scenario_presets(), scenario6_presets()
+    width = max((len(n) for n in names + names6), default=0)
     for name in names:
         print(f"{name:<{width}}  {load_scenario(name).description}".rstrip())
+    for name in names6:
+        print(f"{name:<{width}}  {load_scenario6(name).description}".rstrip())
     return EXIT_OK

@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     from auvsim.io.progress import ProgressBar
     from auvsim.simulation.simulator import simulate
     from auvsim.cli import EXIT_DIVERGED, EXIT_FIGURES, EXIT_OK, _check_out
-
+    from auvsim.core.errors import ConfigError
     from auvsim.simulation.scenario6 import is_scenario6
 
     if is_scenario6(args.scenario):  # a 6-DOF scenario: its own runner and files
@@ -107,7 +107,18 @@ def run(args: argparse.Namespace) -> int:
 
         return run6(args, default_out_dir, _cli_wording)
     _check_out(args.out)
-    scenario = scenario_from_args(args)
+    try:
+        scenario = scenario_from_args(args)
+    except ConfigError as exc:
+        if str(exc).startswith("unknown scenario '"):  # name the 6-DOF presets too
+            from auvsim.core.errors import suggest
+            from auvsim.simulation.scenario6 import scenario6_presets
+            from auvsim.simulation.scenario_file import scenario_presets
+
+            four, six = scenario_presets(), scenario6_presets()
+            raise ConfigError(f"unknown scenario '{args.scenario}'{suggest(str(args.scenario), four + six)}; "
+                              f"presets: {', '.join(four)}; 6-DOF: {', '.join(six)}", field="scenario") from None
+        raise
     out_dir = Path(args.out) if args.out is not None else default_out_dir(scenario.name)
     try:
         check_output_dir(out_dir, force=args.force)
