@@ -135,3 +135,17 @@ def test_a_misspelt_6dof_preset_is_suggested_and_listed(capsys):
     assert main(["simulate", "remus-tun"]) == 2
     err = capsys.readouterr().err
     assert "did you mean 'remus-turn'?" in err and "6-DOF: remus-depth-change, remus-turn" in err
+
+
+@pytest.mark.parametrize("command", [["analyze", "remus-turn"],
+                                     ["sweep", "remus-turn", "--samples", "2", "--vary", "m=uniform:-1%:1%"]])
+def test_commands_that_take_4dof_scenarios_say_so_for_a_6dof_one(command, tmp_path, capsys):
+    assert main([*command, *(["--out", str(tmp_path / "o")] if command[0] == "sweep" else [])]) == 2
+    assert "'remus-turn' is a 6-DOF scenario" in capsys.readouterr().err
+
+
+def test_show_prints_a_6dof_scenario_that_loads_back(tmp_path, capsys):
+    assert main(["show", "remus-turn", "--set", "duration=7"]) == 0
+    path = tmp_path / "s.toml"
+    path.write_text(capsys.readouterr().out)
+    assert load_scenario6(path) == load_scenario6("remus-turn", settings=["duration=7"])

@@ -22,8 +22,14 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
 
 def scenario_from_args(args: argparse.Namespace):
     """The scenario named by ``args.scenario`` with ``args.settings`` applied (Scenario.with_settings)."""
+    from auvsim.core.errors import ConfigError
+    from auvsim.simulation.scenario6 import is_scenario6
     from auvsim.simulation.scenario_file import load_scenario
 
+    if is_scenario6(args.scenario):
+        raise ConfigError(f"'{args.scenario}' is a 6-DOF scenario: `auvsim {getattr(args, 'command', '...')}` takes "
+                          "4-DOF ones (auvsim simulate, show and compare-models take 6-DOF scenarios)",
+                          field="scenario")
     scenario = load_scenario(args.scenario)
     return scenario.with_settings(args.settings) if args.settings else scenario
 

@@ -27,8 +27,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Print the scenario's TOML; return the exit code."""
+    from auvsim.simulation.scenario6 import is_scenario6, load_scenario6, scenario6_to_toml
     from auvsim.simulation.scenario_file import scenario_to_toml
     from auvsim.cli import EXIT_OK
 
+    if is_scenario6(args.scenario):  # a 6-DOF scenario, its vehicle inline
+        print(scenario6_to_toml(load_scenario6(args.scenario, settings=args.settings or ())), end="")
+        return EXIT_OK
     print(scenario_to_toml(scenario_from_args(args)), end="")
     return EXIT_OK

@@ -286,6 +286,11 @@ def load_study(
     (Study, dict)
         The study, and the table's remaining options (``chunk_size``).
     """
+    from auvsim.simulation.scenario6 import is_scenario6
+
+    if is_scenario6(source):
+        raise ConfigError(f"'{source}' is a 6-DOF scenario: `auvsim sweep` takes 4-DOF ones (auvsim simulate, "
+                          "show and compare-models take 6-DOF scenarios)", field="scenario")
     scenario, table = _read_scenario_file(source)
     if settings:
         scenario = scenario.with_settings(settings)
