@@ -39,21 +39,20 @@ _P_T, _P_MAX, _P_KT, _P_KQ = PROPELLER["time_constant"], PROPELLER["max_speed"],
 
 
 @kernel
+def clip_symmetric(x, hi):
+    """``x`` within ``[-hi, hi]``."""
+    if x > hi:
+        return hi
+    if x < -hi:
+        return -hi
+    return x
+
+
+@kernel
 def fin_rate(p, o, delta, command):
     """``delta_dot`` [rad/s]: toward the command clipped to ``+-max_angle``, lag ``time_constant``, within ``+-max_rate``."""
-    target = command
-    hi = p[o + _F_MAX]
-    if target > hi:
-        target = hi
-    if target < -hi:
-        target = -hi
-    rate = (target - delta) / p[o + _F_T]
-    limit = p[o + _F_RATE]
-    if rate > limit:
-        rate = limit
-    if rate < -limit:
-        rate = -limit
-    return rate
+    target = clip_symmetric(command, p[o + _F_MAX])
+    return clip_symmetric((target - delta) / p[o + _F_T], p[o + _F_RATE])
 
 
 @kernel
@@ -67,13 +66,7 @@ def fin_forces(p, o, delta, u_r, tau):
 @kernel
 def propeller_rate(p, o, n, command):
     """``n_dot`` [rad/s^2]: toward the command clipped to ``+-max_speed``, lag ``time_constant``."""
-    target = command
-    hi = p[o + _P_MAX]
-    if target > hi:
-        target = hi
-    if target < -hi:
-        target = -hi
-    return (target - n) / p[o + _P_T]
+    return (clip_symmetric(command, p[o + _P_MAX]) - n) / p[o + _P_T]
 
 
 @kernel
