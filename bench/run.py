@@ -192,8 +192,8 @@ def main(argv: list[str] | None = None) -> int:
     sec6, _ = timed(simulate6, m6, x6, ref6_steps * 0.01, 0.01, law6, record_every=args.record_every, path="reference")
     print(f"path=reference-6dof steps={ref6_steps} seconds={sec6:.4f} steps_per_second={ref6_steps / sec6:.0f}")
     print(f"ratio_6dof_to_4dof={best['compiled'][0] / best['compiled-6dof'][0]:.3f}  # compiled 6-DOF steps/s "
-          f"(REMUS 100, 18 terms, linear feedback) over the compiled 4-DOF canonical case; 6-DOF compile "
-          f"{six_compile:.1f} s on first use")
+          f"(REMUS 100, 18 terms, linear feedback) over the compiled 4-DOF canonical case; first 6-DOF call "
+          f"{six_compile:.1f} s (a compile unless the disk cache holds the engine)")
     total = args.batch * (args.batch_steps)
     print(line("batch", total, *best["batch"]))
 

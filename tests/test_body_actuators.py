@@ -104,3 +104,75 @@ def test_bad_actuator_fields_are_named(build, field):
 def test_the_registry_holds_every_kind_with_its_kernels():
     assert set(BODY_ACTUATORS) == {"fin", "propeller"}
     assert BODY_ACTUATORS["fin"].rate_kernel is fin_rate and BODY_ACTUATORS["propeller"].forces_kernel is propeller_forces
+
+
+# -- in the 6-DOF engine ----------------------------------------------------------------------
+def _evaluate(demand, u, states):
+    """Commands and force of REMUS 100's actuators for a demand, at surge speed u and the given states."""
+    from auvsim.simulation.integrate6 import _evaluate as evaluate
+    from auvsim.simulation.six_dof import _pack_actuators
+
+    pa, ia, _ = _pack_actuators(REMUS100_ACTUATORS)
+    q = np.zeros(102)
+    q[:6] = demand  # a law of only feed-forward: the demand itself
+    X = np.zeros(20)
+    X[6], X[12:15] = u, states
+    tau, c = np.zeros(6), np.zeros(8)
+    evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, c, np.zeros(12))
+    return c[:3], tau
+
+
+def test_allocation_then_the_actuators_give_the_demand_inside_the_limits_and_the_nearest_outside():
+    demand = np.array([3.0, 0.0, 0.0, 0.0, 1.2, -0.8])
+    c, _ = _evaluate(demand, 1.5, np.zeros(3))
+    _, tau = _evaluate(demand, 1.5, c)  # each actuator at its command: the steady state of its lag
+    assert tau[0] == pytest.approx(3.0) and tau[4] == pytest.approx(1.2) and tau[5] == pytest.approx(-0.8)
+    assert tau[1] == pytest.approx(9.64 / -6.15 * -0.8) and tau[3] == pytest.approx(PROPELLER.k_Q / PROPELLER.k_T * 3.0)
+    big = np.array([3.0, 0.0, 0.0, 0.0, 0.0, -50.0])  # beyond the rudder at 15 deg
+    c, _ = _evaluate(big, 1.5, np.zeros(3))
+    steady = [c[0], RUDDER.max_angle * np.sign(c[1]), 0.0]  # where the rudder's rate kernel takes it
+    _, tau = _evaluate(big, 1.5, steady)
+    assert c[1] > RUDDER.max_angle  # the demand needs 3.6 rad: the nearest the rudder can do is its limit
+    assert tau[5] == pytest.approx(-6.15 * 2.25 * RUDDER.max_angle)
+    c, _ = _evaluate(demand, 0.0, np.zeros(3))
+    assert c[1] == 0.0 and c[2] == 0.0  # at rest no fin is asked for anything
+
+
+def test_remus_steered_by_its_rudder_and_stern_planes_turns_on_both_engines():
+    import auvsim
+    from auvsim.simulation.scenario6 import Autopilot6
+
+    v = load_vehicle6("remus100").replace(B=299.0)
+    law = Autopilot6(speed=1.5, heading_rate=0.05).law(v)
+    x0, a0 = np.r_[np.zeros(6), 1.5, np.zeros(5)], [math.sqrt(3.86 / PROPELLER.k_T), 0.0, 0.0]
+    r = auvsim.simulate6(model6(v), x0, 120.0, 0.01, law, actuators=REMUS100_ACTUATORS, a0=a0, record_every=50)
+    assert r.success and r.actuators == ("propeller", "rudder", "stern_planes")
+    assert r.x[-1, 11] == pytest.approx(0.05, abs=1e-3) and abs(r.x[-1, 4]) < 0.01
+    assert np.abs(r.actuator_states[:, 1]).max() < RUDDER.max_angle and r.commands.shape == (r.t.size, 3)
+    ref = auvsim.simulate6(model6(v), x0, 3.0, 0.01, law, actuators=REMUS100_ACTUATORS, a0=a0, record_every=50,
+                           path="reference")
+    fast = auvsim.simulate6(model6(v), x0, 3.0, 0.01, law, actuators=REMUS100_ACTUATORS, a0=a0, record_every=50)
+    np.testing.assert_allclose(fast.x, ref.x, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(fast.actuator_states, ref.actuator_states, rtol=1e-9, atol=1e-9)
+
+
+def test_the_engine_reaches_the_root_of_thrust_equals_drag_through_the_propeller():
+    import auvsim
+
+    v = load_vehicle6("remus100").replace(B=299.0, r_g=(0.0, 0.0, 0.0))
+    law = auvsim.LinearFeedback6(tau0=(3.86, 0, 0, 0, 0, 0))  # a constant demand: the shaft speed of 3.86 N
+    r = auvsim.simulate6(model6(v), np.zeros(12), 200.0, 0.01, law, actuators=(PROPELLER,), record_every=100)
+    assert r.actuator_states[-1, 0] == pytest.approx(math.sqrt(3.86 / PROPELLER.k_T), rel=1e-9)
+    assert r.x[-1, 6] == pytest.approx(math.sqrt(3.86 / 1.62), rel=1e-6) and r.tau[-1, 0] == pytest.approx(3.86)
+
+
+@pytest.mark.parametrize("actuators, a0, field", [
+    ((PROPELLER,) * 9, None, "actuators"), (("rudder",), None, "actuators"), ((RUDDER, RUDDER), None, "actuators"),
+    ((RUDDER,), [0.0, 0.0], "a0"), ("propeller", None, "actuators"),
+])
+def test_bad_actuator_sets_are_named(actuators, a0, field):
+    import auvsim
+
+    with pytest.raises(ConfigError) as info:
+        auvsim.simulate6(model6(load_vehicle6("remus100")), np.zeros(12), 1.0, actuators=actuators, a0=a0)
+    assert info.value.field == field

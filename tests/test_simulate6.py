@@ -169,7 +169,8 @@ def test_the_compiled_engine_is_cached_with_a_stamp_of_every_module_it_compiles(
     from auvsim.vehicles import body6, kernels6, model6 as model6_module
 
     assert set(engine6.DEPENDENCY_MODULES6) >= {integrate6, kernels6, model6_module, body6}
-    assert engine6._compiled_stamp6() == engine6.DEPENDENCY_STAMP6 == source_stamp(engine6.DEPENDENCY_MODULES6)
+    assert engine6._compiled_stamp6() == engine6.DEPENDENCY_STAMP6 == source_stamp(
+        (*engine6.DEPENDENCY_MODULES6, *integrate6.ACTUATOR_DISPATCH_SOURCES6))
     assert source_stamp(engine6.DEPENDENCY_MODULES6[1:]) != engine6.DEPENDENCY_STAMP6
     assert all(not isinstance(f._cache, type(None)) and type(f._cache).__name__ != "NullCache"
                for f in engine6.CACHED_FUNCTIONS6)

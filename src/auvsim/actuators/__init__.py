@@ -8,7 +8,7 @@ actuators; the compiled engine composes the kinds of this registry.
 * :mod:`~auvsim.actuators.generalized`: :class:`GeneralizedActuators`, a force
   directly on each actuated DOF within a limit (the paper's actuation).
 * :mod:`~auvsim.actuators.body`: actuators with states on a 6-DOF body, :class:`Fin` and
-  :class:`Propeller`, and their registry :data:`BODY_ACTUATORS` (not yet run by an engine).
+  :class:`Propeller`, and their registry :data:`BODY_ACTUATORS`, run by the 6-DOF engines.
 """
 
 from auvsim.actuators.body import BODY_ACTUATORS, REMUS100_ACTUATORS, Fin, Propeller

@@ -6,7 +6,10 @@ both engines:
 - ``<kind>_rate(p, o, state, command)``: the time derivative of the actuator's state (a fin's angle,
   a propeller's shaft speed) toward its command, through its limits and lag;
 - ``<kind>_forces(p, o, state, u_r, tau)``: the forces and moments it adds to ``tau[0:6]`` on the
-  body, from its state and the relative surge speed ``u_r``.
+  body, from its state and the relative surge speed ``u_r``;
+- ``<kind>_allocate(p, o, demand, u_r)``: the command that makes a demanded force: a propeller
+  inverts its thrust for X, a fin its force on its primary row (the rudder's N, the stern planes'
+  M) at the current speed.
 
 ``p[o:]`` is the actuator's parameter block (:meth:`pack`).  :data:`BODY_ACTUATORS` is the registry.
 A fin is a first-order lag with an angle limit and a rate limit; its force is a coefficient per row
@@ -28,13 +31,17 @@ from auvsim.core.config import FrozenMap, as_float, check_keys
 from auvsim.core.errors import ConfigTypeError
 from auvsim.core.kernels import block_layout, kernel
 
-__all__ = ["Fin", "Propeller", "BODY_ACTUATORS", "REMUS100_ACTUATORS", "fin_rate", "fin_forces", "propeller_rate", "propeller_forces",
+__all__ = ["Fin", "Propeller", "BODY_ACTUATORS", "REMUS100_ACTUATORS", "fin_rate", "fin_forces", "fin_allocate",
+           "propeller_rate", "propeller_forces", "propeller_allocate", "MIN_FIN_SPEED",
            "FIN", "PROPELLER", "ROWS"]
 
 ROWS = ("X", "Y", "Z", "K", "M", "N")
-FIN = block_layout(time_constant=1, max_angle=1, max_rate=1, force=6)
+FIN = block_layout(time_constant=1, max_angle=1, max_rate=1, force=6, primary=1)
 PROPELLER = block_layout(time_constant=1, max_speed=1, k_T=1, k_Q=1)
-_F_T, _F_MAX, _F_RATE, _F_FORCE = FIN["time_constant"], FIN["max_angle"], FIN["max_rate"], FIN["force"]
+_F_T, _F_MAX, _F_RATE, _F_FORCE, _F_PRIMARY = (FIN["time_constant"], FIN["max_angle"], FIN["max_rate"], FIN["force"],
+                                               FIN["primary"])
+#: Relative surge speed [m/s] below which a fin is not asked for anything (it can make no force).
+MIN_FIN_SPEED = 0.05
 _P_T, _P_MAX, _P_KT, _P_KQ = PROPELLER["time_constant"], PROPELLER["max_speed"], PROPELLER["k_T"], PROPELLER["k_Q"]
 
 
@@ -61,6 +68,21 @@ def fin_forces(p, o, delta, u_r, tau):
     q = u_r * abs(u_r) * delta
     for i in range(6):
         tau[i] += p[o + _F_FORCE + i] * q
+
+
+@kernel
+def fin_allocate(p, o, demand, u_r):
+    """The angle [rad] that makes the demand on the fin's primary row at this speed (0 below MIN_FIN_SPEED)."""
+    if abs(u_r) < MIN_FIN_SPEED:
+        return 0.0
+    row = int(p[o + _F_PRIMARY])
+    return demand[row] / (p[o + _F_FORCE + row] * u_r * abs(u_r))
+
+
+@kernel
+def propeller_allocate(p, o, demand, u_r):
+    """The shaft speed [rad/s] whose thrust ``k_T n|n|`` is the demand on X."""
+    return math.copysign(math.sqrt(abs(demand[0]) / p[o + _P_KT]), demand[0])
 
 
 @kernel
@@ -96,6 +118,7 @@ class Fin:
     time_constant: float
     rate_kernel: ClassVar = staticmethod(fin_rate)
     forces_kernel: ClassVar = staticmethod(fin_forces)
+    allocate_kernel: ClassVar = staticmethod(fin_allocate)
 
     def __post_init__(self):
         if not isinstance(self.forces, Mapping) or not self.forces:
@@ -107,16 +130,24 @@ class Fin:
         for key in ("max_angle", "max_rate", "time_constant"):
             object.__setattr__(self, key, _positive(getattr(self, key), f"actuators.{self.name}.{key}"))
 
+    @property
+    def primary(self) -> int:
+        """The row the fin is allocated to: its largest moment coefficient (N, M or K), else its largest force."""
+        moments = [(abs(self.forces.get(r, 0.0)), ROWS.index(r)) for r in ("K", "M", "N")]
+        forces = [(abs(self.forces.get(r, 0.0)), ROWS.index(r)) for r in ("X", "Y", "Z")]
+        best = max(moments)
+        return best[1] if best[0] > 0 else max(forces)[1]
+
     def pack(self) -> np.ndarray:
         return np.array([self.time_constant, self.max_angle, self.max_rate,
-                         *(self.forces.get(row, 0.0) for row in ROWS)])
+                         *(self.forces.get(row, 0.0) for row in ROWS), float(self.primary)])
 
 
 @dataclass(frozen=True)
 class Propeller:
     """A propeller on the x axis: thrust ``k_T n|n|`` [N/(rad/s)^2], torque ``k_Q n|n|`` [N m/(rad/s)^2].
 
-    ``max_speed`` [rad/s] and ``time_constant`` [s] are positive.
+    ``k_T``, ``max_speed`` [rad/s] and ``time_constant`` [s] are positive.
     """
 
     kind: ClassVar[str] = "propeller"
@@ -127,11 +158,12 @@ class Propeller:
     time_constant: float
     rate_kernel: ClassVar = staticmethod(propeller_rate)
     forces_kernel: ClassVar = staticmethod(propeller_forces)
+    allocate_kernel: ClassVar = staticmethod(propeller_allocate)
 
     def __post_init__(self):
         object.__setattr__(self, "k_T", as_float(self.k_T, f"actuators.{self.name}.k_T", max_abs=1e9))
         object.__setattr__(self, "k_Q", as_float(self.k_Q, f"actuators.{self.name}.k_Q", max_abs=1e9))
-        for key in ("max_speed", "time_constant"):
+        for key in ("max_speed", "time_constant", "k_T"):
             object.__setattr__(self, key, _positive(getattr(self, key), f"actuators.{self.name}.{key}"))
 
     def pack(self) -> np.ndarray:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from numba import njit
 
+import auvsim.actuators.body as _actuators_body
 import auvsim.core.kernels as _kernels_module
 import auvsim.vehicles.body6 as _body6
 import auvsim.vehicles.kernels6 as _kernels6
@@ -24,9 +25,10 @@ from auvsim.simulation import integrate6 as _integrate6
 __all__ = ["advance6", "DEPENDENCY_STAMP6", "DEPENDENCY_MODULES6", "CACHED_FUNCTIONS6"]
 
 #: Every module whose source the compiled engine depends on (kernels and the constants they read).
-DEPENDENCY_MODULES6 = (_integrate6, _kernels6, _model6, _body6, _kernels_module)
-#: Hash of their source, compiled into the cache by :func:`_compiled_stamp6`.
-DEPENDENCY_STAMP6 = source_stamp(DEPENDENCY_MODULES6)
+DEPENDENCY_MODULES6 = (_integrate6, _kernels6, _model6, _body6, _kernels_module, _actuators_body)
+#: Hash of their source and of the actuator dispatches generated from the registry, compiled into the
+#: cache by :func:`_compiled_stamp6`.
+DEPENDENCY_STAMP6 = source_stamp((*DEPENDENCY_MODULES6, *_integrate6.ACTUATOR_DISPATCH_SOURCES6))
 
 _STEP = compiled(_integrate6.integrate6)
 
@@ -37,9 +39,9 @@ def _compiled_stamp6():
 
 
 @njit(nogil=True, cache=True)
-def advance6(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
+def advance6(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits, w):
     """:func:`~auvsim.simulation.integrate6.integrate6`, compiled (same arguments and returns)."""
-    return _STEP(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w)
+    return _STEP(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits, w)
 
 
 #: The cached functions of this module: all are recompiled when a dependency changed.

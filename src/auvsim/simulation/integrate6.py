@@ -3,17 +3,46 @@
 :func:`integrate6` is what both engines of :mod:`auvsim.simulation.six_dof` run: the reference engine
 calls it as plain Python, the compiled engine (:mod:`auvsim.simulation.engine6`) compiles it.  The
 law's parameter block is :data:`LAW6`.
+
+Without actuators the law's output is the force on the body.  With actuators
+(:data:`auvsim.actuators.BODY_ACTUATORS`, at most :data:`MAX_ACTUATORS6`) it is a demand: each
+actuator turns it into its command (``<kind>_allocate``), the actuators' states follow their
+commands, and the force on the body is what the actuators make from their states.  The state is
+then ``[x (12), actuator states]``; the dispatch to each kind's kernels is generated from the
+registry.
 """
 
 from __future__ import annotations
 
 import math
 
-from auvsim.core.kernels import block_layout, kernel
+from auvsim.actuators.body import BODY_ACTUATORS
+from auvsim.core.kernels import block_layout, dispatcher, kernel
 from auvsim.vehicles.kernels6 import rhs6_kernel
 from auvsim.vehicles.model6 import MAX_PITCH
 
-__all__ = ["LAW6", "integrate6", "linear_feedback"]
+__all__ = ["LAW6", "integrate6", "linear_feedback", "MAX_ACTUATORS6", "N_STATE6", "ACTUATOR_KINDS6",
+           "ACTUATOR_DISPATCH_SOURCES6", "record_width"]
+
+#: Most actuators of one run, and the longest state (body and actuators).
+MAX_ACTUATORS6 = 8
+N_STATE6 = 12 + MAX_ACTUATORS6
+#: The kinds of :data:`~auvsim.actuators.BODY_ACTUATORS` in registry order: kind ``i`` is ``ACTUATOR_KINDS6[i]``.
+ACTUATOR_KINDS6: tuple[type, ...] = tuple(BODY_ACTUATORS.values())
+_allocate, _SRC_ALLOCATE = dispatcher(tuple(cls.allocate_kernel for cls in ACTUATOR_KINDS6), "p, o, demand, u_r",
+                                      "allocate_dispatch", default=0.0)
+_rate, _SRC_RATE = dispatcher(tuple(cls.rate_kernel for cls in ACTUATOR_KINDS6), "p, o, s, c", "rate_dispatch",
+                              default=0.0)
+_forces, _SRC_FORCES = dispatcher(tuple(cls.forces_kernel for cls in ACTUATOR_KINDS6), "p, o, s, u_r, tau",
+                                  "forces_dispatch")
+_allocate, _rate, _forces = kernel(_allocate), kernel(_rate), kernel(_forces)
+#: The generated dispatch sources, for the compiled engine's cache stamp.
+ACTUATOR_DISPATCH_SOURCES6 = (_SRC_ALLOCATE, _SRC_RATE, _SRC_FORCES)
+
+
+def record_width(n_actuators: int) -> int:
+    """Columns of a record row: ``t``, 12 states, 6 forces, then each actuator's state and command."""
+    return 19 + 2 * n_actuators
 
 #: The law's block: feed-forward force, 6 x 12 gains (row by row), reference state and its rate.
 LAW6 = block_layout(tau0=6, K=72, x_ref=12, x_ref_rate=12)
@@ -37,22 +66,52 @@ def linear_feedback(q, t, x, tau, e):
 
 
 @kernel
-def _record(records, row, t, X, tau):
-    """Row ``[t, X, tau]`` at ``records[row]``; returns the next row."""
+def _evaluate(q, pa, ia, Vc, t, X, tau, c, e):
+    """The law at ``(t, X)``; with actuators, their commands into ``c`` and their force into ``tau``."""
+    linear_feedback(q, t, X, tau, e)
+    na = ia[0]
+    if na == 0:
+        return
+    # relative surge speed: u - (R^T V_c)[0], R's first column from the Euler angles
+    cth = math.cos(X[4])
+    u_r = X[6] - (math.cos(X[5]) * cth * Vc[0] + math.sin(X[5]) * cth * Vc[1] - math.sin(X[4]) * Vc[2])
+    for j in range(na):
+        c[j] = _allocate(ia[1 + 2 * j], pa, ia[2 + 2 * j], tau, u_r)
+    for i in range(6):
+        tau[i] = 0.0
+    for j in range(na):
+        _forces(ia[1 + 2 * j], pa, ia[2 + 2 * j], X[12 + j], u_r, tau)
+
+
+@kernel
+def _derivative(p, q, pa, ia, Vc, t, X, out, tau, c, e, scratch):
+    """``out = x_dot`` of body and actuators at ``(t, X)``; the model's status (1: pitch singular)."""
+    _evaluate(q, pa, ia, Vc, t, X, tau, c, e)
+    for j in range(ia[0]):
+        out[12 + j] = _rate(ia[1 + 2 * j], pa, ia[2 + 2 * j], X[12 + j], c[j])
+    return rhs6_kernel(p, X, tau, Vc, out, scratch)
+
+
+@kernel
+def _record(records, row, t, X, tau, c, na):
+    """Row ``[t, X[0:12], tau, actuator states, commands]`` at ``records[row]``; returns the next row."""
     records[row, 0] = t
     for i in range(12):
         records[row, 1 + i] = X[i]
     for i in range(6):
         records[row, 13 + i] = tau[i]
+    for j in range(na):
+        records[row, 19 + j] = X[12 + j]
+        records[row, 19 + na + j] = c[j]
     return row + 1
 
 
 @kernel
-def _stop(status, q, n, dt, record_every, X, tau, e, records, row):
+def _stop(status, q, pa, ia, Vc, n, dt, record_every, X, tau, c, e, records, row):
     """Record the last accepted state (time ``n dt``) unless it is recorded already; ``(status, n, rows)``."""
     if n % record_every != 0:
-        linear_feedback(q, n * dt, X, tau, e)
-        row = _record(records, row, n * dt, X, tau)
+        _evaluate(q, pa, ia, Vc, n * dt, X, tau, c, e)
+        row = _record(records, row, n * dt, X, tau, c, ia[0])
     return status, n, row
 
 
@@ -66,53 +125,63 @@ def _stage_status(X, k1, dt):
 
 
 @kernel
-def integrate6(p, q, Vc, x0, dt, n_steps, record_every, records, limits, w):
-    """RK4 from ``x0`` for ``n_steps``; every ``record_every`` steps, and after the last, a row ``[t, x, tau]``.
+def integrate6(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits, w):
+    """RK4 from ``x0`` for ``n_steps``; every ``record_every`` steps, and after the last, a record row.
 
-    ``w`` is scratch: 12 x 6 for the state and the stages, 6 for tau, 12 for the law's errors, then
-    the model's work slots.
+    ``pa``/``ia`` are the actuators' float block and ``[n, kind_0, offset_0, ...]``; ``x0`` holds the
+    12 body states and then the actuator states.  ``w`` is scratch: 6 blocks of :data:`N_STATE6` for
+    the state and the stages, 6 for tau, 12 for the law's errors, :data:`MAX_ACTUATORS6` for the
+    commands, then the model's work slots.
     Returns ``(status, steps, rows)``: status 0 done, 1 pitch singular, 2 outside ``limits``, 3 a stage
     of a step singular (the step too large); the rows of ``records`` written.
     """
-    X = w[0:12]
-    S = w[12:24]
-    k1 = w[24:36]
-    k2 = w[36:48]
-    k3 = w[48:60]
-    k4 = w[60:72]
-    tau = w[72:78]
-    e = w[78:90]
-    scratch = w[90:]
-    for i in range(12):
+    m = N_STATE6
+    X = w[0:m]
+    S = w[m:2 * m]
+    k1 = w[2 * m:3 * m]
+    k2 = w[3 * m:4 * m]
+    k3 = w[4 * m:5 * m]
+    k4 = w[5 * m:6 * m]
+    tau = w[6 * m:6 * m + 6]
+    e = w[6 * m + 6:6 * m + 18]
+    c = w[6 * m + 18:6 * m + 18 + MAX_ACTUATORS6]
+    scratch = w[6 * m + 18 + MAX_ACTUATORS6:]
+    na = ia[0]
+    ns = 12 + na
+    for i in range(ns):
         X[i] = x0[i]
-    linear_feedback(q, 0.0, X, tau, e)
-    row = _record(records, 0, 0.0, X, tau)
+    _evaluate(q, pa, ia, Vc, 0.0, X, tau, c, e)
+    row = _record(records, 0, 0.0, X, tau, c, na)
     for n in range(n_steps):
         t = n * dt
-        linear_feedback(q, t, X, tau, e)
-        if rhs6_kernel(p, X, tau, Vc, k1, scratch) != 0:
-            return _stop(1, q, n, dt, record_every, X, tau, e, records, row)
-        for i in range(12):
-            S[i] = X[i] + 0.5 * dt * k1[i]
-        linear_feedback(q, t + 0.5 * dt, S, tau, e)
-        if rhs6_kernel(p, S, tau, Vc, k2, scratch) != 0:
-            return _stop(_stage_status(X, k1, dt), q, n, dt, record_every, X, tau, e, records, row)
-        for i in range(12):
-            S[i] = X[i] + 0.5 * dt * k2[i]
-        linear_feedback(q, t + 0.5 * dt, S, tau, e)
-        if rhs6_kernel(p, S, tau, Vc, k3, scratch) != 0:
-            return _stop(_stage_status(X, k1, dt), q, n, dt, record_every, X, tau, e, records, row)
-        for i in range(12):
-            S[i] = X[i] + dt * k3[i]
-        linear_feedback(q, t + dt, S, tau, e)
-        if rhs6_kernel(p, S, tau, Vc, k4, scratch) != 0:
-            return _stop(_stage_status(X, k1, dt), q, n, dt, record_every, X, tau, e, records, row)
-        for i in range(12):
+        # the four stages in one loop, so that the compiled engine inlines the model once, not four times
+        for st in range(4):
+            if st == 0:
+                for i in range(ns):
+                    S[i] = X[i]
+                ts = t
+            elif st == 1:
+                for i in range(ns):
+                    S[i] = X[i] + 0.5 * dt * k1[i]
+                ts = t + 0.5 * dt
+            elif st == 2:
+                for i in range(ns):
+                    S[i] = X[i] + 0.5 * dt * k2[i]
+                ts = t + 0.5 * dt
+            else:
+                for i in range(ns):
+                    S[i] = X[i] + dt * k3[i]
+                ts = t + dt
+            k = w[(2 + st) * m:(3 + st) * m]
+            if _derivative(p, q, pa, ia, Vc, ts, S, k, tau, c, e, scratch) != 0:
+                status = 1 if st == 0 else _stage_status(X, k1, dt)
+                return _stop(status, q, pa, ia, Vc, n, dt, record_every, X, tau, c, e, records, row)
+        for i in range(ns):
             X[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         for i in range(12):
             if not abs(X[i]) <= limits[i]:
                 return 2, n + 1, row
         if (n + 1) % record_every == 0 or n + 1 == n_steps:
-            linear_feedback(q, t + dt, X, tau, e)
-            row = _record(records, row, (n + 1) * dt, X, tau)
+            _evaluate(q, pa, ia, Vc, t + dt, X, tau, c, e)
+            row = _record(records, row, (n + 1) * dt, X, tau, c, na)
     return 0, n_steps, row

@@ -23,7 +23,7 @@ import numpy as np
 from auvsim.core.config import as_array, as_float
 from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.simulation.limits import DIVERGENCE_LIMITS
-from auvsim.simulation.integrate6 import integrate6
+from auvsim.simulation.integrate6 import ACTUATOR_KINDS6, MAX_ACTUATORS6, N_STATE6, integrate6, record_width
 from auvsim.vehicles.kernels6 import WORK6, pack_model6
 from auvsim.vehicles.model6 import MAX_PITCH, STATE6_NAMES, Model6
 
@@ -92,7 +92,12 @@ class Run6:
     x : ndarray, shape (n, 12)
         States, columns :data:`labels`.
     tau : ndarray, shape (n, 6)
-        Forces and moments of the law at the recorded times [N, N m].
+        Forces and moments on the body at the recorded times [N, N m]: the law's, or with actuators
+        what the actuators make.
+    actuators : tuple of str
+        The actuators' names (empty without actuators).
+    actuator_states, commands : ndarray, shape (n, len(actuators)), or None
+        Each actuator's state (a fin's angle [rad], a shaft speed [rad/s]) and its command.
     success : bool
     status : int
         0 done, 1 pitch beyond the Euler angles' limit, 2 outside the divergence envelope, 3 a stage of
@@ -110,9 +115,34 @@ class Run6:
     message: str
     path: str
     labels: tuple = field(default=STATE6_NAMES)
+    actuators: tuple = ()
+    actuator_states: np.ndarray | None = None
+    commands: np.ndarray | None = None
 
 
-def _prepare(model, x0, duration, dt, law, current, record_every, path):
+def _pack_actuators(actuators) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """The float block, ``[n, kind_0, offset_0, ...]`` and the names of ``actuators``."""
+    if isinstance(actuators, (str, bytes)) or not isinstance(actuators, (tuple, list)):
+        raise ConfigTypeError(f"actuators must be a tuple of Fin and Propeller, got {type(actuators).__name__}",
+                              field="actuators")
+    if len(actuators) > MAX_ACTUATORS6:
+        raise ConfigError(f"at most {MAX_ACTUATORS6} actuators, got {len(actuators)}", field="actuators")
+    blocks, ints, at = [], [len(actuators)], 0
+    for a in actuators:
+        if type(a) not in ACTUATOR_KINDS6:
+            raise ConfigTypeError(f"actuators: {a!r} is not one of {', '.join(c.__name__ for c in ACTUATOR_KINDS6)}",
+                                  field="actuators")
+        block = a.pack()
+        ints += [ACTUATOR_KINDS6.index(type(a)), at]
+        blocks.append(block)
+        at += block.size
+    names = tuple(a.name for a in actuators)
+    if len(set(names)) != len(names):
+        raise ConfigError(f"actuator names must differ, got {list(names)}", field="actuators")
+    return (np.concatenate(blocks) if blocks else np.zeros(1)), np.array(ints, dtype=np.int64), names
+
+
+def _prepare(model, x0, duration, dt, law, current, record_every, path, actuators=(), a0=None):
     """The engine's arguments, every input checked and every size bounded; the records not allocated."""
     if not isinstance(model, Model6):
         raise ConfigTypeError(f"model must be a Model6 (auvsim.model6(vehicle)), got {type(model).__name__}",
@@ -141,22 +171,30 @@ def _prepare(model, x0, duration, dt, law, current, record_every, path):
         raise ConfigError(f"{n_rows} recorded samples; at most {MAX_RECORDS6:g} (raise record_every)",
                           field="record_every")
     limits = np.array([ENVELOPE6[k] for k in STATE6_NAMES])
-    return pack_model6(model), law.pack(), Vc, x0, dt, n_steps, record_every, n_rows, limits
+    pa, ia, names = _pack_actuators(actuators)
+    a0 = np.zeros(len(names)) if a0 is None else as_array(a0, "a0", (len(names),))
+    x = np.zeros(N_STATE6)
+    x[:12], x[12:12 + len(names)] = x0, a0
+    return pack_model6(model), law.pack(), pa, ia, Vc, x, dt, n_steps, record_every, n_rows, limits, names
 
 
 def _run(engine, args, path: str) -> Run6:
     """Allocate the records of one run, run ``engine`` on them, and build its result."""
-    p, q, Vc, x0, dt, n_steps, record_every, n_rows, limits = args
-    records = np.empty((n_rows, 19))
-    status, steps, rows = engine(p, q, Vc, x0, dt, n_steps, record_every, records, limits, np.zeros(90 + WORK6))
+    p, q, pa, ia, Vc, x0, dt, n_steps, record_every, n_rows, limits, names = args
+    na = len(names)
+    records = np.empty((n_rows, record_width(na)))
+    work = np.zeros(6 * N_STATE6 + 18 + MAX_ACTUATORS6 + WORK6)
+    status, steps, rows = engine(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits, work)
     message = _STATUS[int(status)] + ("" if status == 0 else f" at t = {steps * dt:.6g} s")
     out = records[:rows]
     return Run6(t=out[:, 0], x=out[:, 1:13], tau=out[:, 13:19], success=status == 0, status=int(status),
-                message=message, path=path)
+                message=message, path=path, actuators=names,
+                actuator_states=out[:, 19:19 + na] if na else None, commands=out[:, 19 + na:19 + 2 * na] if na else None)
 
 
 def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearFeedback6 | None = None,
-              current=(0.0, 0.0, 0.0), record_every: int = 1, path: str = "compiled") -> Run6:
+              current=(0.0, 0.0, 0.0), record_every: int = 1, path: str = "compiled", actuators=(),
+              a0=None) -> Run6:
     """Integrate the 6-DOF model (module docstring).
 
     Parameters
@@ -174,8 +212,13 @@ def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearF
     record_every : int
         Keep every that many steps; the last step is always kept.
     path : {"compiled", "reference"}
+    actuators : tuple of Fin and Propeller, optional
+        With actuators the law's output is a demand that they are allocated to
+        (:mod:`auvsim.simulation.integrate6`); at most :data:`~auvsim.simulation.integrate6.MAX_ACTUATORS6`.
+    a0 : array_like, optional
+        The actuators' initial states (default zero).
     """
-    args = _prepare(model, x0, duration, dt, law, current, record_every, path)
+    args = _prepare(model, x0, duration, dt, law, current, record_every, path, actuators, a0)
     return _run(_compiled_engine() if path == "compiled" else integrate6, args, path)
 
 
@@ -188,7 +231,7 @@ def simulate6_batch(model: Model6, x0s: Sequence, duration: float, dt: float = 0
     if isinstance(x0s, (str, bytes)) or not isinstance(x0s, (Sequence, np.ndarray)):
         raise ConfigTypeError(f"x0s must be a sequence of initial states, got {type(x0s).__name__}", field="x0s")
     prepared = [_prepare(model, x0, duration, dt, law, current, record_every, "compiled") for x0 in x0s]
-    total = sum(a[7] for a in prepared)
+    total = sum(a[9] for a in prepared)
     if total > MAX_BATCH_RECORDS6:
         raise ConfigError(f"the batch records {total} samples; at most {MAX_BATCH_RECORDS6:g} (raise record_every "
                           "or run fewer at once)", field="record_every")
