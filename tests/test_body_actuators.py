@@ -149,6 +149,7 @@ def test_remus_steered_by_its_rudder_and_stern_planes_turns_on_both_engines():
     assert r.success and r.actuators == ("propeller", "rudder", "stern_planes")
     assert r.x[-1, 11] == pytest.approx(0.05, abs=1e-3) and abs(r.x[-1, 4]) < 0.01
     assert np.abs(r.actuator_states[:, 1]).max() < RUDDER.max_angle and r.commands.shape == (r.t.size, 3)
+    assert math.degrees(r.actuator_states[-1, 1]) == pytest.approx(2.45, abs=0.05)  # docs/six_dof.md
     ref = auvsim.simulate6(model6(v), x0, 3.0, 0.01, law, actuators=REMUS100_ACTUATORS, a0=a0, record_every=50,
                            path="reference")
     fast = auvsim.simulate6(model6(v), x0, 3.0, 0.01, law, actuators=REMUS100_ACTUATORS, a0=a0, record_every=50)
@@ -166,13 +167,30 @@ def test_the_engine_reaches_the_root_of_thrust_equals_drag_through_the_propeller
     assert r.x[-1, 6] == pytest.approx(math.sqrt(3.86 / 1.62), rel=1e-6) and r.tau[-1, 0] == pytest.approx(3.86)
 
 
-@pytest.mark.parametrize("actuators, a0, field", [
-    ((PROPELLER,) * 9, None, "actuators"), (("rudder",), None, "actuators"), ((RUDDER, RUDDER), None, "actuators"),
-    ((RUDDER,), [0.0, 0.0], "a0"), ("propeller", None, "actuators"),
+RUDDER2 = Fin("rudder2", forces={"Y": 4.82, "N": -3.07}, max_angle=0.26, max_rate=0.5, time_constant=0.1)
+FAST = Propeller("fast", k_T=1e-4, k_Q=0.0, max_speed=100.0, time_constant=0.003)
+
+
+@pytest.mark.parametrize("actuators, a0, dt, field", [
+    ((PROPELLER,) * 9, None, 0.01, "actuators"), (("rudder",), None, 0.01, "actuators"),
+    ((RUDDER, RUDDER), None, 0.01, "actuators"), ((RUDDER, RUDDER2), None, 0.01, "actuators"),
+    ((RUDDER,), [0.0, 0.0], 0.01, "a0"), ((RUDDER,), [3.0], 0.01, "a0"), ("propeller", None, 0.01, "actuators"),
+    ((FAST,), None, 0.01, "dt"),
 ])
-def test_bad_actuator_sets_are_named(actuators, a0, field):
+def test_bad_actuator_sets_are_named(actuators, a0, dt, field):
+    """Among them: two fins serving one row (each would be allocated the whole demand), a start beyond
+    the limit, and a lag faster than the step (RK4 would be unstable on it)."""
     import auvsim
 
     with pytest.raises(ConfigError) as info:
-        auvsim.simulate6(model6(load_vehicle6("remus100")), np.zeros(12), 1.0, actuators=actuators, a0=a0)
+        auvsim.simulate6(model6(load_vehicle6("remus100")), np.zeros(12), 1.0, dt, actuators=actuators, a0=a0)
     assert info.value.field == field
+
+
+def test_a_fin_without_a_coefficient_and_an_actuator_without_a_name_are_refused():
+    with pytest.raises(ConfigError) as info:
+        Fin("r", forces={"N": 0.0}, max_angle=0.2, max_rate=1.0, time_constant=0.1)
+    assert info.value.field == "actuators.r.forces"
+    for name in (None, "", ["a"]):
+        with pytest.raises(ConfigError):
+            Propeller(name, k_T=1e-4, k_Q=0.0, max_speed=100.0, time_constant=0.1)

@@ -168,7 +168,9 @@ def test_the_compiled_engine_is_cached_with_a_stamp_of_every_module_it_compiles(
     from auvsim.simulation import engine6, integrate6
     from auvsim.vehicles import body6, kernels6, model6 as model6_module
 
-    assert set(engine6.DEPENDENCY_MODULES6) >= {integrate6, kernels6, model6_module, body6}
+    import auvsim.actuators.body as actuators_body
+
+    assert set(engine6.DEPENDENCY_MODULES6) >= {integrate6, kernels6, model6_module, body6, actuators_body}
     assert engine6._compiled_stamp6() == engine6.DEPENDENCY_STAMP6 == source_stamp(
         (*engine6.DEPENDENCY_MODULES6, *integrate6.ACTUATOR_DISPATCH_SOURCES6))
     assert source_stamp(engine6.DEPENDENCY_MODULES6[1:]) != engine6.DEPENDENCY_STAMP6

@@ -1,6 +1,6 @@
 """Actuators with states on a 6-DOF body: fins (rudder, stern planes) and propellers.
 
-Each kind is a frozen configuration and two kernels (:mod:`auvsim.core.kernels`), written once for
+Each kind is a frozen configuration and three kernels (:mod:`auvsim.core.kernels`), written once for
 both engines:
 
 - ``<kind>_rate(p, o, state, command)``: the time derivative of the actuator's state (a fin's angle,
@@ -28,7 +28,7 @@ from typing import ClassVar
 import numpy as np
 
 from auvsim.core.config import FrozenMap, as_float, check_keys
-from auvsim.core.errors import ConfigTypeError
+from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.core.kernels import block_layout, kernel
 
 __all__ = ["Fin", "Propeller", "BODY_ACTUATORS", "REMUS100_ACTUATORS", "fin_rate", "fin_forces", "fin_allocate",
@@ -42,6 +42,8 @@ _F_T, _F_MAX, _F_RATE, _F_FORCE, _F_PRIMARY = (FIN["time_constant"], FIN["max_an
                                                FIN["primary"])
 #: Relative surge speed [m/s] below which a fin is not asked for anything (it can make no force).
 MIN_FIN_SPEED = 0.05
+#: Smallest largest coefficient of a fin [N/((m/s)^2 rad)]: allocation divides by it.
+MIN_COEFFICIENT = 1e-6
 _P_T, _P_MAX, _P_KT, _P_KQ = PROPELLER["time_constant"], PROPELLER["max_speed"], PROPELLER["k_T"], PROPELLER["k_Q"]
 
 
@@ -103,6 +105,11 @@ def _positive(value, field_name: str) -> float:
     return as_float(value, field_name, positive=True, max_abs=1e9)
 
 
+def _check_name(name) -> None:
+    if not isinstance(name, str) or not name:
+        raise ConfigTypeError(f"an actuator's name must be a non-empty string, got {name!r}", field="actuators")
+
+
 @dataclass(frozen=True)
 class Fin:
     """A control surface: ``forces`` maps rows (X .. N) to coefficients [N/((m/s)^2 rad), N m/((m/s)^2 rad)].
@@ -121,12 +128,16 @@ class Fin:
     allocate_kernel: ClassVar = staticmethod(fin_allocate)
 
     def __post_init__(self):
+        _check_name(self.name)
         if not isinstance(self.forces, Mapping) or not self.forces:
             raise ConfigTypeError(f"actuators.{self.name}.forces must be a table of rows (X .. N) to coefficients",
                                   field=f"actuators.{self.name}.forces")
         check_keys(self.forces, ROWS, f"actuators.{self.name}.forces")
         object.__setattr__(self, "forces", FrozenMap(
             {k: as_float(v, f"actuators.{self.name}.forces.{k}", max_abs=1e9) for k, v in self.forces.items()}))
+        if max(abs(v) for v in self.forces.values()) < MIN_COEFFICIENT:
+            raise ConfigError(f"actuators.{self.name}.forces: a fin needs a coefficient of at least "
+                              f"{MIN_COEFFICIENT:g} in magnitude on some row", field=f"actuators.{self.name}.forces")
         for key in ("max_angle", "max_rate", "time_constant"):
             object.__setattr__(self, key, _positive(getattr(self, key), f"actuators.{self.name}.{key}"))
 
@@ -137,6 +148,15 @@ class Fin:
         forces = [(abs(self.forces.get(r, 0.0)), ROWS.index(r)) for r in ("X", "Y", "Z")]
         best = max(moments)
         return best[1] if best[0] > 0 else max(forces)[1]
+
+    @property
+    def limit(self) -> float:
+        """The state's limit (the angle)."""
+        return self.max_angle
+
+    @property
+    def served_row(self) -> int:
+        return self.primary
 
     def pack(self) -> np.ndarray:
         return np.array([self.time_constant, self.max_angle, self.max_rate,
@@ -161,10 +181,18 @@ class Propeller:
     allocate_kernel: ClassVar = staticmethod(propeller_allocate)
 
     def __post_init__(self):
+        _check_name(self.name)
         object.__setattr__(self, "k_T", as_float(self.k_T, f"actuators.{self.name}.k_T", max_abs=1e9))
         object.__setattr__(self, "k_Q", as_float(self.k_Q, f"actuators.{self.name}.k_Q", max_abs=1e9))
         for key in ("max_speed", "time_constant", "k_T"):
             object.__setattr__(self, key, _positive(getattr(self, key), f"actuators.{self.name}.{key}"))
+
+    @property
+    def limit(self) -> float:
+        """The state's limit (the shaft speed)."""
+        return self.max_speed
+
+    served_row: ClassVar[int] = 0  # X
 
     def pack(self) -> np.ndarray:
         return np.array([self.time_constant, self.max_speed, self.k_T, self.k_Q])

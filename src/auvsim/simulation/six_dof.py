@@ -35,7 +35,8 @@ __all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "ENVELOPE6
 ENVELOPE6 = MappingProxyType({**{k: DIVERGENCE_LIMITS[k] for k in ("x", "y", "z", "psi", "u", "v", "w", "r")},
                               "phi": DIVERGENCE_LIMITS["psi"], "theta": MAX_PITCH,
                               "p": DIVERGENCE_LIMITS["r"], "q": DIVERGENCE_LIMITS["r"]})
-#: Most steps of one run; most recorded samples of one run (19 numbers each: 300 MB) and of a batch.
+#: Most steps of one run; most recorded samples of one run (19 numbers each, 35 with 8 actuators: up to
+#: 560 MB) and of a batch.
 MAX_STEPS6 = 10**9
 MAX_RECORDS6 = 2 * 10**6
 MAX_BATCH_RECORDS6 = 10**7
@@ -139,6 +140,12 @@ def _pack_actuators(actuators) -> tuple[np.ndarray, np.ndarray, tuple]:
     names = tuple(a.name for a in actuators)
     if len(set(names)) != len(names):
         raise ConfigError(f"actuator names must differ, got {list(names)}", field="actuators")
+    rows = [a.served_row for a in actuators]
+    for row in set(rows):
+        if rows.count(row) > 1:  # each would be allocated the whole demand: twice the force
+            shared = [a.name for a in actuators if a.served_row == row]
+            raise ConfigError(f"actuators {', '.join(shared)} all serve {'XYZKMN'[row]}: allocation to a redundant set "
+                              "(least squares) is not built yet; give each row one actuator", field="actuators")
     return (np.concatenate(blocks) if blocks else np.zeros(1)), np.array(ints, dtype=np.int64), names
 
 
@@ -173,6 +180,12 @@ def _prepare(model, x0, duration, dt, law, current, record_every, path, actuator
     limits = np.array([ENVELOPE6[k] for k in STATE6_NAMES])
     pa, ia, names = _pack_actuators(actuators)
     a0 = np.zeros(len(names)) if a0 is None else as_array(a0, "a0", (len(names),))
+    for a, start in zip(actuators, a0):
+        if abs(start) > a.limit:
+            raise ConfigError(f"a0: {a.name} starts at {start:g}, beyond its limit {a.limit:g}", field="a0")
+        if dt > a.time_constant:  # RK4 on a lag faster than its step is unstable
+            raise ConfigError(f"dt = {dt:g} s is longer than {a.name}'s time constant {a.time_constant:g} s; "
+                              "reduce dt", field="dt")
     x = np.zeros(N_STATE6)
     x[:12], x[12:12 + len(names)] = x0, a0
     return pack_model6(model), law.pack(), pa, ia, Vc, x, dt, n_steps, record_every, n_rows, limits, names
