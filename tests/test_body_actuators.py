@@ -194,3 +194,28 @@ def test_a_fin_without_a_coefficient_and_an_actuator_without_a_name_are_refused(
     for name in (None, "", ["a"]):
         with pytest.raises(ConfigError):
             Propeller(name, k_T=1e-4, k_Q=0.0, max_speed=100.0, time_constant=0.1)
+
+
+def test_the_metrics_say_how_often_each_actuator_was_saturated_or_rate_limited():
+    """A hard turn (0.3 rad/s at 1.5 m/s) asks the rudder for more than 15 deg at the start; a gentle one
+    never saturates it, and its shaft never passes its limit."""
+    import auvsim
+    from auvsim.analysis.actuation6 import actuator_metrics
+    from auvsim.simulation.scenario6 import Autopilot6
+
+    v = load_vehicle6("remus100").replace(B=299.0)
+    x0, a0 = np.r_[np.zeros(6), 1.5, np.zeros(5)], [math.sqrt(3.86 / PROPELLER.k_T), 0.0, 0.0]
+
+    def run(rate):
+        law = Autopilot6(speed=1.5, heading_rate=rate).law(v)
+        return auvsim.simulate6(model6(v), x0, 30.0, 0.01, law, actuators=REMUS100_ACTUATORS, a0=a0)
+
+    gentle, hard = (actuator_metrics(run(r), REMUS100_ACTUATORS) for r in (0.05, 0.3))
+    assert gentle["rudder"]["saturation_fraction"] == 0.0 and gentle["propeller"]["saturation_fraction"] == 0.0
+    assert 0.0 < gentle["rudder"]["rate_limited_fraction"] < 0.1  # the first tenths of a second
+    assert hard["rudder"]["saturation_fraction"] > 0.5
+    assert hard["rudder"]["max_abs_state"] == pytest.approx(RUDDER.max_angle, rel=1e-6)
+    assert gentle["propeller"]["rate_limited_fraction"] == 0.0
+    with pytest.raises(ConfigError) as info:
+        actuator_metrics(auvsim.simulate6(model6(v), x0, 1.0), REMUS100_ACTUATORS)
+    assert info.value.field == "actuators"
