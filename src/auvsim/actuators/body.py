@@ -182,7 +182,6 @@ class Propeller:
 
     def __post_init__(self):
         _check_name(self.name)
-        object.__setattr__(self, "k_T", as_float(self.k_T, f"actuators.{self.name}.k_T", max_abs=1e9))
         object.__setattr__(self, "k_Q", as_float(self.k_Q, f"actuators.{self.name}.k_Q", max_abs=1e9))
         for key in ("max_speed", "time_constant", "k_T"):
             object.__setattr__(self, key, _positive(getattr(self, key), f"actuators.{self.name}.{key}"))

@@ -78,7 +78,7 @@ def _check_coriolis(M: np.ndarray, samples: np.ndarray) -> Finding:
                    {"max_symmetric_part": worst})
 
 
-def _check_damping(v: Vehicle6, samples: np.ndarray) -> list[Finding]:
+def _check_damping(v: Vehicle6, model: Model6 | None, samples: np.ndarray) -> list[Finding]:
     """Pure damping terms (a row's own velocity only) must be negative; the power of all terms is reported."""
     bad = []
     for name, value in v.hydrodynamics.items():
@@ -89,7 +89,7 @@ def _check_damping(v: Vehicle6, samples: np.ndarray) -> list[Finding]:
                    ("damping coefficients that feed energy in (positive in SNAME signs): " + ", ".join(bad)) if bad
                    else "every damping coefficient of a row's own velocity (X_u, Y_vv, N_rr, ...) is negative",
                    {"positive": bad})]
-    terms = model6(v).terms if _spd(v) else ()
+    terms = model.terms if model is not None else ()
     if not terms:
         return out
     power = np.array([float(nu @ hydrodynamic_forces(terms, nu)) for nu in samples])
@@ -106,12 +106,12 @@ def _check_damping(v: Vehicle6, samples: np.ndarray) -> list[Finding]:
     return out
 
 
-def _spd(v: Vehicle6) -> bool:
+def _model_or_none(v: Vehicle6) -> Model6 | None:
+    """The model of ``v``, or None when its M is not symmetric positive definite (reported by _check_mass)."""
     try:
-        model6(v)
+        return model6(v)
     except ConfigError:
-        return False
-    return True
+        return None
 
 
 def _check_hydrostatics(v: Vehicle6) -> list[Finding]:
@@ -200,9 +200,9 @@ def check_vehicle6(v: Vehicle6 | str, envelope: Mapping[str, float] | None = Non
     samples = _samples(env)
     findings, M = _check_mass(vehicle)
     findings.append(_check_coriolis(M, samples))
-    findings += _check_damping(vehicle, samples)
+    model = _model_or_none(vehicle)
+    findings += _check_damping(vehicle, model, samples)
     findings += _check_hydrostatics(vehicle)
-    if _spd(vehicle):
-        model = model6(vehicle)
+    if model is not None:
         findings += [_open_loop(model, "open_loop_rest", 0.0), _open_loop(model, "open_loop_cruise", u0)]
     return CheckReport(vehicle=vehicle.name, actuated=(), envelope=env, surge_speed=u0, findings=tuple(findings))

@@ -97,6 +97,20 @@ def in_flags(exc: BaseException, flags: dict[str, str]) -> BaseException:
     return type(exc)(flag + text[len(field):], field=field)
 
 
+def run_outcome(success: bool, message: str, out_dir, failures: dict[str, str]) -> int:
+    """Report a written run's figure failures and divergence on stderr; the exit code (0, 3 or 4)."""
+    for name, reason in failures.items():
+        print(f"auvsim: error: figure {name} could not be drawn: {reason}", file=sys.stderr)
+    if not success:
+        print(f"auvsim: run diverged: {message}; partial results in {out_dir}", file=sys.stderr)
+        return EXIT_DIVERGED
+    if failures:
+        print(f"auvsim: the data is written to {out_dir}; {len(failures)} figure(s) missing "
+              f"(see {out_dir / 'summary.json'})", file=sys.stderr)
+        return EXIT_FIGURES
+    return EXIT_OK
+
+
 def _check_out(out: str | None) -> None:
     """Refuse ``--out ""``, which would silently mean the current directory (an unset variable)."""
     if out is not None and not out.strip():

@@ -98,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     from auvsim.io.results import write_results
     from auvsim.io.progress import ProgressBar
     from auvsim.simulation.simulator import simulate
-    from auvsim.cli import EXIT_DIVERGED, EXIT_FIGURES, EXIT_OK, _check_out
+    from auvsim.cli import _check_out, run_outcome
     from auvsim.core.errors import ConfigError
     from auvsim.simulation.scenario6 import is_scenario6
 
@@ -141,13 +141,4 @@ def run(args: argparse.Namespace) -> int:
             files, failures = exc.files, exc.failures
     if not args.quiet:
         print(format_summary(result, out_dir, len(files)))
-    for name, reason in failures.items():
-        print(f"auvsim: error: figure {name} could not be drawn: {reason}", file=sys.stderr)
-    if not result.success:
-        print(f"auvsim: run diverged: {result.message}; partial results in {out_dir}", file=sys.stderr)
-        return EXIT_DIVERGED
-    if failures:
-        print(f"auvsim: the data is written to {out_dir}; {len(failures)} figure(s) missing "
-              f"(see {out_dir / 'summary.json'})", file=sys.stderr)
-        return EXIT_FIGURES
-    return EXIT_OK
+    return run_outcome(result.success, result.message, out_dir, failures)

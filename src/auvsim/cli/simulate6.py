@@ -10,7 +10,6 @@ when it returns (a second or so for the presets).
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 __all__ = ["run6"]
@@ -22,7 +21,7 @@ def run6(args: argparse.Namespace, default_out_dir, cli_wording) -> int:
     ``default_out_dir(name)`` and ``cli_wording(exc)`` are :mod:`auvsim.cli.simulate`'s, passed in so
     that the two modules do not import each other.
     """
-    from auvsim.cli import EXIT_DIVERGED, EXIT_FIGURES, EXIT_OK, _check_out
+    from auvsim.cli import _check_out, run_outcome
     from auvsim.io.figures import FigureError
     from auvsim.io.outdir import OutputDirectoryError, check_output_dir
     from auvsim.io.results6 import metrics6, write_results6
@@ -50,13 +49,4 @@ def run6(args: argparse.Namespace, default_out_dir, cli_wording) -> int:
         print(f"  final speed      {m['final_speed']:.4g} m/s, yaw rate {m['final_r']:.4g} rad/s")
         print(f"  largest roll     {m['max_abs_roll']:.4g} rad, pitch {m['max_abs_pitch']:.4g} rad")
         print(f"results: {out_dir} ({len(files)} files)")
-    for name, reason in failures.items():
-        print(f"auvsim: error: figure {name} could not be drawn: {reason}", file=sys.stderr)
-    if not run.success:
-        print(f"auvsim: run diverged: {run.message}; partial results in {out_dir}", file=sys.stderr)
-        return EXIT_DIVERGED
-    if failures:
-        print(f"auvsim: the data is written to {out_dir}; {len(failures)} figure(s) missing "
-              f"(see {out_dir / 'summary.json'})", file=sys.stderr)
-        return EXIT_FIGURES
-    return EXIT_OK
+    return run_outcome(run.success, run.message, out_dir, failures)
