@@ -435,3 +435,17 @@ def test_progress_shows_done_rate_and_eta_of_this_run():
     bar.update(20, 100)  # 20 samples were saved by an earlier run
     assert bar.format(0.6, 10.0) == "circle: 60/100 samples |##############          | 4 samples/s, ETA 0:10"
     assert bar.format(0.2, 0.0).endswith("? samples/s, ETA ?")
+
+
+def test_an_interrupt_flag_stops_the_sweep_after_the_chunk_in_hand(tmp_path):
+    """The command's signal handler also sets a flag; a sweep that sees it stops as interrupted, even
+    when the KeyboardInterrupt itself was swallowed by a library, and keeps what it committed."""
+    import threading
+
+    study, _ = load_study("paper-circle-2d", settings=["duration=1"], vary=["m=uniform:-10%:10%"], samples=6,
+                          seed=3)
+    flag = threading.Event()
+    flag.set()
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(study, tmp_path / "s", workers=1, chunk_size=2, figures=False, interrupted=flag)
+    assert completed_samples(tmp_path / "s") == {0, 1}

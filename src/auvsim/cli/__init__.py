@@ -132,21 +132,28 @@ class Terminated(KeyboardInterrupt):
     """
 
 
-def _raise_terminated(signum, frame) -> None:
-    raise Terminated()
-
-
 @contextmanager
-def _sigterm_as_interrupt():
-    """Turn SIGTERM into :class:`Terminated` while the block runs (main thread only)."""
+def _signals_as_interrupt():
+    """SIGINT as :class:`KeyboardInterrupt` and SIGTERM as :class:`Terminated` in the block (main thread only).
+
+    Yields a :class:`threading.Event` that is set when either signal arrived: a long loop checks it
+    as well, so that an interrupt that library code caught and dropped still stops the command.
+    """
+    seen = threading.Event()
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield seen
         return
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+
+    def interrupt(signum, frame):
+        seen.set()
+        raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        yield
+        yield seen
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _report_bug(exc: BaseException, argv: list[str]) -> None:
@@ -168,8 +175,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     expected = user_errors()
     try:
-        with _sigterm_as_interrupt(), warnings.catch_warnings():
+        with _signals_as_interrupt() as interrupted, warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=_FLOAT_WARNINGS, category=RuntimeWarning)
+            args._interrupted = interrupted
             return int(args._run(args) or 0)
     except KeyboardInterrupt as exc:
         how = " by SIGTERM" if isinstance(exc, Terminated) else ""

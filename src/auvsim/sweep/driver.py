@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import nullcontext
@@ -180,6 +181,7 @@ def run_sweep(
     timeout: float = CONNECT_TIMEOUT,
     worker_timeout: float | None = None,
     warn: Callable[[str], None] | None = None,
+    interrupted: threading.Event | None = None,
 ) -> SweepOutcome:
     """Run (or finish) ``study`` into the directory ``out``.
 
@@ -201,6 +203,9 @@ def run_sweep(
     progress : callable, optional
         Called as ``progress(done, total)`` with the number of samples saved, once
         before the work starts and after every committed chunk.
+    interrupted : threading.Event, optional
+        Checked after every committed chunk: once set, the sweep stops as if interrupted (the
+        command's signal handler sets it, in case a library swallowed the KeyboardInterrupt).
     warn : callable, optional
         Called with one line for each part file set aside (unreadable, or of
         another study) before the work starts; by default a :class:`SweepWarning`.
@@ -250,6 +255,8 @@ def run_sweep(
                         continue
                     commit_part(directory, rows, fingerprint=fingerprint)
                     saved += len(rows)
+                    if interrupted is not None and interrupted.is_set():  # an interrupt some library dropped
+                        raise KeyboardInterrupt
                     if progress is not None:
                         progress(saved, study.samples)
             except _ClusterGone as exc:
