@@ -15,7 +15,7 @@ SRC = Path(__file__).resolve().parent.parent / "src"
 PACKAGE = SRC / "auvsim"
 
 #: The layers in order: a module may import its own layer and the layers before it.
-LAYERS = ("core", "vehicles", "actuators", "environment", "guidance", "control", "simulation", "analysis", "io")
+LAYERS = ("core", "actuators", "vehicles", "environment", "guidance", "control", "simulation", "analysis", "io")
 #: Beside the layers: they use the layers and not each other, and the layers never use them.
 BESIDE = ("interop", "envs", "sweep")
 #: The command line, on top: it may use everything.

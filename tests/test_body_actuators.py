@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from auvsim.actuators import BODY_ACTUATORS, REMUS100_ACTUATORS, Fin, Propeller
+from auvsim.actuators import BODY_ACTUATORS, Fin, Propeller, Thruster
 from auvsim.actuators.body import fin_forces, fin_rate, propeller_forces, propeller_rate
 from auvsim.core.errors import ConfigError
 from auvsim.vehicles.body6 import load_vehicle6
 from auvsim.vehicles.model6 import model6, rhs6
 
+REMUS100_ACTUATORS = load_vehicle6("remus100").actuators
 PROPELLER, RUDDER, STERN = REMUS100_ACTUATORS
 
 
@@ -102,7 +103,7 @@ def test_bad_actuator_fields_are_named(build, field):
 
 
 def test_the_registry_holds_every_kind_with_its_kernels():
-    assert set(BODY_ACTUATORS) == {"fin", "propeller"}
+    assert set(BODY_ACTUATORS) == {"fin", "propeller", "thruster"}
     assert BODY_ACTUATORS["fin"].rate_kernel is fin_rate and BODY_ACTUATORS["propeller"].forces_kernel is propeller_forces
 
 
@@ -118,7 +119,7 @@ def _evaluate(demand, u, states):
     X = np.zeros(20)
     X[6], X[12:15] = u, states
     tau, c = np.zeros(6), np.zeros(8)
-    evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, c, np.zeros(12))
+    evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12))
     return c[:3], tau
 
 

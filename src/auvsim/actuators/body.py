@@ -27,17 +27,17 @@ from typing import ClassVar
 
 import numpy as np
 
-from auvsim.core.config import FrozenMap, as_float, check_keys
+from auvsim.core.config import FrozenMap, as_float, as_vector, check_keys
 from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.core.kernels import block_layout, kernel
 
-__all__ = ["Fin", "Propeller", "BODY_ACTUATORS", "REMUS100_ACTUATORS", "fin_rate", "fin_forces", "fin_allocate",
+__all__ = ["Fin", "Propeller", "fin_rate", "fin_forces", "fin_allocate",
            "propeller_rate", "propeller_forces", "propeller_allocate", "MIN_FIN_SPEED",
            "FIN", "PROPELLER", "ROWS"]
 
 ROWS = ("X", "Y", "Z", "K", "M", "N")
 FIN = block_layout(time_constant=1, max_angle=1, max_rate=1, force=6, primary=1)
-PROPELLER = block_layout(time_constant=1, max_speed=1, k_T=1, k_Q=1)
+PROPELLER = block_layout(time_constant=1, max_speed=1, k_T=1, k_Q=1, k_Tu=1, k_Qu=1)
 _F_T, _F_MAX, _F_RATE, _F_FORCE, _F_PRIMARY = (FIN["time_constant"], FIN["max_angle"], FIN["max_rate"], FIN["force"],
                                                FIN["primary"])
 #: Relative surge speed [m/s] below which a fin is not asked for anything (it can make no force).
@@ -45,6 +45,9 @@ MIN_FIN_SPEED = 0.05
 #: Smallest largest coefficient of a fin [N/((m/s)^2 rad)]: allocation divides by it.
 MIN_COEFFICIENT = 1e-6
 _P_T, _P_MAX, _P_KT, _P_KQ = PROPELLER["time_constant"], PROPELLER["max_speed"], PROPELLER["k_T"], PROPELLER["k_Q"]
+_P_KTU, _P_KQU = PROPELLER["k_Tu"], PROPELLER["k_Qu"]
+#: The unit lift of a fin, by its plane.
+_PLANES = {"vertical": (0.0, 1.0, 0.0), "horizontal": (0.0, 0.0, -1.0)}
 
 
 @kernel
@@ -83,8 +86,21 @@ def fin_allocate(p, o, demand, u_r):
 
 @kernel
 def propeller_allocate(p, o, demand, u_r):
-    """The shaft speed [rad/s] whose thrust ``k_T n|n|`` is the demand on X."""
-    return math.copysign(math.sqrt(abs(demand[0]) / p[o + _P_KT]), demand[0])
+    """The shaft speed [rad/s] whose thrust ``k_T n|n| + k_Tu u_r |n|`` is the demand on X.
+
+    With ``m = |n|`` and ``s`` the demand's sign this is the positive root of
+    ``k_T m^2 + s k_Tu u_r m = |X|``, taken in the form that does not cancel.
+    """
+    T = demand[0]
+    if T == 0.0:
+        return 0.0
+    s = 1.0 if T > 0.0 else -1.0
+    a = p[o + _P_KT]
+    b = s * p[o + _P_KTU] * u_r
+    root = math.sqrt(b * b + 4.0 * a * abs(T))
+    if b >= 0.0:
+        return s * 2.0 * abs(T) / (b + root)
+    return s * (root - b) / (2.0 * a)
 
 
 @kernel
@@ -95,17 +111,18 @@ def propeller_rate(p, o, n, command):
 
 @kernel
 def propeller_forces(p, o, n, u_r, tau):
-    """Add thrust ``k_T n|n|`` to X and torque ``k_Q n|n|`` to K [N, N m] (``u_r`` is unused: no K_T(J) map)."""
+    """Add thrust ``k_T n|n| + k_Tu u_r |n|`` to X and torque ``k_Q n|n| + k_Qu u_r |n|`` to K [N, N m]."""
     s = n * abs(n)
-    tau[0] += p[o + _P_KT] * s
-    tau[3] += p[o + _P_KQ] * s
+    a = u_r * abs(n)
+    tau[0] += p[o + _P_KT] * s + p[o + _P_KTU] * a
+    tau[3] += p[o + _P_KQ] * s + p[o + _P_KQU] * a
 
 
-def _positive(value, field_name: str) -> float:
+def positive(value, field_name: str) -> float:
     return as_float(value, field_name, positive=True, max_abs=1e9)
 
 
-def _check_name(name) -> None:
+def check_name(name) -> None:
     if not isinstance(name, str) or not name:
         raise ConfigTypeError(f"an actuator's name must be a non-empty string, got {name!r}", field="actuators")
 
@@ -118,6 +135,7 @@ class Fin:
     """
 
     kind: ClassVar[str] = "fin"
+    unit: ClassVar[str] = "rad"  # of the state, an angle
     name: str
     forces: Mapping[str, float]
     max_angle: float
@@ -128,7 +146,7 @@ class Fin:
     allocate_kernel: ClassVar = staticmethod(fin_allocate)
 
     def __post_init__(self):
-        _check_name(self.name)
+        check_name(self.name)
         if not isinstance(self.forces, Mapping) or not self.forces:
             raise ConfigTypeError(f"actuators.{self.name}.forces must be a table of rows (X .. N) to coefficients",
                                   field=f"actuators.{self.name}.forces")
@@ -139,7 +157,7 @@ class Fin:
             raise ConfigError(f"actuators.{self.name}.forces: a fin needs a coefficient of at least "
                               f"{MIN_COEFFICIENT:g} in magnitude on some row", field=f"actuators.{self.name}.forces")
         for key in ("max_angle", "max_rate", "time_constant"):
-            object.__setattr__(self, key, _positive(getattr(self, key), f"actuators.{self.name}.{key}"))
+            object.__setattr__(self, key, positive(getattr(self, key), f"actuators.{self.name}.{key}"))
 
     @property
     def primary(self) -> int:
@@ -158,6 +176,40 @@ class Fin:
     def served_row(self) -> int:
         return self.primary
 
+    def beyond(self, value: np.ndarray) -> np.ndarray:
+        """Where ``value`` (angles or their commands) lies beyond ``+-max_angle``."""
+        return np.abs(value) > self.max_angle
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """The state's range."""
+        return -self.max_angle, self.max_angle
+
+    def saturated(self, command: np.ndarray) -> np.ndarray:
+        """Where the allocated ``command`` asks for more than the limit allows."""
+        return self.beyond(command)
+
+    @classmethod
+    def from_lift(cls, name: str, *, plane: str, area: float, lift_slope: float, position, max_angle: float,
+                  max_rate: float, time_constant: float, rho: float = 1025.0) -> Fin:
+        """A fin from its lift: ``L = 1/2 rho area lift_slope u_r^2 delta`` at ``position`` [m] (body axes).
+
+        ``plane`` ``"vertical"`` (a rudder: the lift along +y) or ``"horizontal"`` (stern planes or
+        bow planes: the lift along -z, so that a positive angle pitches the bow down when the
+        surface is aft).  The coefficients are ``c = 1/2 rho area lift_slope`` on the force row and
+        ``r x`` that force on the moment rows; ``area`` [m^2] is the total of the surfaces that move
+        together, ``lift_slope`` [1/rad].
+        """
+        f = f"actuators.{name}"
+        if plane not in _PLANES:
+            raise ConfigError(f"{f}.plane must be one of {', '.join(_PLANES)}, got {plane!r}", field=f"{f}.plane")
+        c = 0.5 * positive(rho, f"{f}.rho") * positive(area, f"{f}.area") * positive(lift_slope, f"{f}.lift_slope")
+        r = np.array(as_vector(position, f"{f}.position", 3))
+        force = c * np.array(_PLANES[plane])
+        column = np.concatenate([force, np.cross(r, force)])
+        return cls(name, forces={row: float(x) for row, x in zip(ROWS, column) if x != 0.0}, max_angle=max_angle,
+                   max_rate=max_rate, time_constant=time_constant)
+
     def pack(self) -> np.ndarray:
         return np.array([self.time_constant, self.max_angle, self.max_rate,
                          *(self.forces.get(row, 0.0) for row in ROWS), float(self.primary)])
@@ -165,26 +217,55 @@ class Fin:
 
 @dataclass(frozen=True)
 class Propeller:
-    """A propeller on the x axis: thrust ``k_T n|n|`` [N/(rad/s)^2], torque ``k_Q n|n|`` [N m/(rad/s)^2].
+    """A propeller on the x axis with shaft speed ``n`` [rad/s] and relative surge speed ``u_r`` [m/s].
 
-    ``k_T``, ``max_speed`` [rad/s] and ``time_constant`` [s] are positive.
+    Thrust ``k_T n|n| + k_Tu u_r |n|`` and torque about x ``k_Q n|n| + k_Qu u_r |n|``: the ``n|n|``
+    fit (``k_Tu = k_Qu = 0``), or a linear open-water map ``K_T(J)``, ``K_Q(J)``
+    (:meth:`open_water`).  ``k_T`` [N/(rad/s)^2], ``max_speed`` [rad/s] and ``time_constant`` [s]
+    are positive; ``k_Tu`` [N s/(m rad)] and the torque coefficients may have either sign.
     """
 
     kind: ClassVar[str] = "propeller"
+    unit: ClassVar[str] = "rad/s"  # of the state, a shaft speed
     name: str
     k_T: float
     k_Q: float
     max_speed: float
     time_constant: float
+    k_Tu: float = 0.0
+    k_Qu: float = 0.0
     rate_kernel: ClassVar = staticmethod(propeller_rate)
     forces_kernel: ClassVar = staticmethod(propeller_forces)
     allocate_kernel: ClassVar = staticmethod(propeller_allocate)
 
     def __post_init__(self):
-        _check_name(self.name)
-        object.__setattr__(self, "k_Q", as_float(self.k_Q, f"actuators.{self.name}.k_Q", max_abs=1e9))
+        check_name(self.name)
+        for key in ("k_Q", "k_Tu", "k_Qu"):
+            object.__setattr__(self, key, as_float(getattr(self, key), f"actuators.{self.name}.{key}", max_abs=1e9))
         for key in ("max_speed", "time_constant", "k_T"):
-            object.__setattr__(self, key, _positive(getattr(self, key), f"actuators.{self.name}.{key}"))
+            object.__setattr__(self, key, positive(getattr(self, key), f"actuators.{self.name}.{key}"))
+
+    @classmethod
+    def open_water(cls, name: str, *, diameter: float, K_T: tuple, K_Q: tuple, max_speed: float,
+                   time_constant: float, wake_fraction: float = 0.0, rho: float = 1025.0) -> Propeller:
+        """A propeller from its open-water curves ``K_T(J) = K_T[0] + K_T[1] J`` and ``K_Q(J)`` likewise.
+
+        Thrust ``rho D^4 K_T(J) n_s|n_s|`` and torque ``rho D^5 K_Q(J) n_s|n_s|`` with ``n_s`` in
+        revolutions per second and the advance ratio ``J = V_a / (n_s D)``, ``V_a = (1 - w) u_r``:
+        that is ``k_T n|n| + k_Tu u_r |n|`` with ``k_T = rho D^4 K_T[0] / (2 pi)^2`` and
+        ``k_Tu = rho D^3 K_T[1] (1 - w) / (2 pi)``, and the same for the torque with ``D^5``, ``D^4``.
+        The torque's sign is the roll moment on the body (the reaction to the shaft's torque).
+        """
+        f = f"actuators.{name}"
+        D = positive(diameter, f"{f}.diameter")
+        rho = positive(rho, f"{f}.rho")
+        w = as_float(wake_fraction, f"{f}.wake_fraction", nonneg=True, max_abs=0.99)
+        kt = [as_float(x, f"{f}.K_T", max_abs=1e3) for x in _pair(K_T, f"{f}.K_T")]
+        kq = [as_float(x, f"{f}.K_Q", max_abs=1e3) for x in _pair(K_Q, f"{f}.K_Q")]
+        two_pi = 2.0 * math.pi
+        return cls(name, k_T=rho * D**4 * kt[0] / two_pi**2, k_Q=rho * D**5 * kq[0] / two_pi**2,
+                   k_Tu=rho * D**3 * kt[1] * (1.0 - w) / two_pi, k_Qu=rho * D**4 * kq[1] * (1.0 - w) / two_pi,
+                   max_speed=max_speed, time_constant=time_constant)
 
     @property
     def limit(self) -> float:
@@ -193,26 +274,25 @@ class Propeller:
 
     served_row: ClassVar[int] = 0  # X
 
+    def beyond(self, value: np.ndarray) -> np.ndarray:
+        """Where ``value`` (shaft speeds or their commands) lies beyond ``+-max_speed``."""
+        return np.abs(value) > self.max_speed
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """The state's range."""
+        return -self.max_speed, self.max_speed
+
+    def saturated(self, command: np.ndarray) -> np.ndarray:
+        """Where the allocated ``command`` asks for more than the limit allows."""
+        return self.beyond(command)
+
     def pack(self) -> np.ndarray:
-        return np.array([self.time_constant, self.max_speed, self.k_T, self.k_Q])
+        return np.array([self.time_constant, self.max_speed, self.k_T, self.k_Q, self.k_Tu, self.k_Qu])
 
 
-#: Registry: kind -> class, for actuators with states on a 6-DOF body.
-BODY_ACTUATORS: dict[str, type] = {cls.kind: cls for cls in (Fin, Propeller)}
-
-
-#: The actuators of the ``remus100`` preset (until the 6-DOF vehicle format holds them).  Fin
-#: coefficients from Prestero (2001) as transcribed (docs/six_dof.md): rudder ``Y_uudr`` 9.64,
-#: ``N_uudr`` -6.15; stern planes ``Z_uuds`` -9.64, ``M_uuds`` -6.15.  The sources give no fin limits:
-#: +-15 deg and a 0.1 s lag as in Fossen's Python simulator, and 30 deg/s (an assumption).  The
-#: propeller's ``n|n|`` fit is the pair (1.5698e-4 N, -2.242e-5 N m per (rad/s)^2) that gives the
-#: thesis's cruise thrust 3.86 N and torque -0.543 N m at one shaft speed, 156.8 rad/s (1497 rpm);
-#: the other transcribed pair gives 0.069 N m there.  Its limit, 1525 rpm, and its 0.5 s lag are
-#: assumptions.
-REMUS100_ACTUATORS = (
-    Propeller("propeller", k_T=1.5698e-4, k_Q=-2.242e-5, max_speed=1525 * 2 * math.pi / 60, time_constant=0.5),
-    Fin("rudder", forces={"Y": 9.64, "N": -6.15}, max_angle=math.radians(15.0), max_rate=math.radians(30.0),
-        time_constant=0.1),
-    Fin("stern_planes", forces={"Z": -9.64, "M": -6.15}, max_angle=math.radians(15.0), max_rate=math.radians(30.0),
-        time_constant=0.1),
-)
+def _pair(value, field_name: str) -> tuple:
+    if isinstance(value, (str, bytes)) or not isinstance(value, (tuple, list)) or len(value) != 2:
+        raise ConfigTypeError(f"{field_name} must be two numbers [K0, K1] of K(J) = K0 + K1 J, got {value!r}",
+                              field=field_name)
+    return tuple(value)

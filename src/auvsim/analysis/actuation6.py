@@ -2,7 +2,8 @@
 
 :func:`actuator_metrics` reads a :class:`~auvsim.simulation.six_dof.Run6` made with actuators.  At
 each recorded sample an actuator is *saturated* when its allocated command lies beyond its limit
-(a fin's angle, a shaft speed), and a fin is *rate limited* when its lag would move it faster than
+(a fin's angle, a shaft speed), or, for a thruster, when the allocation holds it at a limit
+(least squares within the limits never asks for more); and a fin is *rate limited* when its lag would move it faster than
 its rate limit, so that the limit sets its motion.  The fractions are over the recorded samples, so
 they depend on ``record_every``.
 """
@@ -33,7 +34,7 @@ def actuator_metrics(run, actuators) -> dict[str, dict[str, float]]:
     out = {}
     for j, a in enumerate(actuators):
         state, command = run.actuator_states[:, j], run.commands[:, j]
-        saturated = np.abs(command) > a.limit
+        saturated = a.saturated(command)
         if isinstance(a, Fin):
             target = np.clip(command, -a.max_angle, a.max_angle)
             rate_limited = np.abs((target - state) / a.time_constant) > a.max_rate

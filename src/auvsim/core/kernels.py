@@ -27,6 +27,7 @@ from collections.abc import Callable, Iterable
 __all__ = ["kernel", "is_kernel", "compiled", "kernel_closure", "source_stamp", "block_layout", "dispatcher"]
 
 _MARK = "__auvsim_kernel__"
+_OUTLINED = "__auvsim_outlined__"
 # the compiled twins, by kernel (a kernel is compiled once per process)
 _TWINS: dict[Callable, object] = {}
 
@@ -36,6 +37,18 @@ def kernel(func: Callable) -> Callable:
     if not isinstance(func, types.FunctionType):
         raise TypeError(f"kernel: {func!r} is not a Python function")
     setattr(func, _MARK, True)
+    return func
+
+
+def outlined(func: Callable) -> Callable:
+    """Mark kernel ``func`` to be compiled as a function of its own, called rather than inlined.
+
+    For a large kernel called from several places of a compiled loop: inlined, each call site
+    would be compiled again.
+    """
+    if not is_kernel(func):
+        raise TypeError(f"outlined: {getattr(func, '__qualname__', func)!r} is not marked as a kernel")
+    setattr(func, _OUTLINED, True)
     return func
 
 
@@ -79,8 +92,8 @@ def compiled(func: Callable):
     """The Numba-compiled twin of kernel ``func``, to be inlined into its caller.
 
     The twin is ``func``'s own code with the kernels it calls replaced by
-    their compiled twins, compiled with ``njit(inline="always")``.  It is built
-    once per process.
+    their compiled twins, compiled with ``njit(inline="always")`` (plain ``njit``
+    for a kernel marked :func:`outlined`).  It is built once per process.
     """
     if func in _TWINS:
         return _TWINS[func]
@@ -96,7 +109,7 @@ def compiled(func: Callable):
     twin = types.FunctionType(func.__code__, namespace, func.__name__, func.__defaults__, func.__closure__)
     twin.__qualname__ = func.__qualname__
     twin.__module__ = func.__module__
-    _TWINS[func] = njit(inline="always")(twin)
+    _TWINS[func] = njit()(twin) if getattr(func, _OUTLINED, False) else njit(inline="always")(twin)
     return _TWINS[func]
 
 

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 from numba import njit
 
+import auvsim.actuators.allocation as _actuators_allocation
 import auvsim.actuators.body as _actuators_body
+import auvsim.actuators.thruster as _actuators_thruster
 import auvsim.core.kernels as _kernels_module
 import auvsim.vehicles.body6 as _body6
 import auvsim.vehicles.kernels6 as _kernels6
@@ -25,7 +27,8 @@ from auvsim.simulation import integrate6 as _integrate6
 __all__ = ["advance6", "DEPENDENCY_STAMP6", "DEPENDENCY_MODULES6", "CACHED_FUNCTIONS6"]
 
 #: Every module whose source the compiled engine depends on (kernels and the constants they read).
-DEPENDENCY_MODULES6 = (_integrate6, _kernels6, _model6, _body6, _kernels_module, _actuators_body)
+DEPENDENCY_MODULES6 = (_integrate6, _kernels6, _model6, _body6, _kernels_module, _actuators_body,
+                       _actuators_thruster, _actuators_allocation)
 #: Hash of their source and of the actuator dispatches generated from the registry, compiled into the
 #: cache by :func:`_compiled_stamp6`.
 DEPENDENCY_STAMP6 = source_stamp((*DEPENDENCY_MODULES6, *_integrate6.ACTUATOR_DISPATCH_SOURCES6))

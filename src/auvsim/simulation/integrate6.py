@@ -5,30 +5,37 @@ calls it as plain Python, the compiled engine (:mod:`auvsim.simulation.engine6`)
 law's parameter block is :data:`LAW6`.
 
 Without actuators the law's output is the force on the body.  With actuators
-(:data:`auvsim.actuators.BODY_ACTUATORS`, at most :data:`MAX_ACTUATORS6`) it is a demand: each
-actuator turns it into its command (``<kind>_allocate``), the actuators' states follow their
+(:data:`auvsim.actuators.BODY_ACTUATORS`, at most :data:`MAX_ACTUATORS6`) it is a demand: each fin
+and propeller turns it into its command (``<kind>_allocate``, exact inversion on the row it
+serves), the thrusters share the rest by least squares within their limits
+(:func:`auvsim.actuators.allocation.allocate_thrusters`), the actuators' states follow their
 commands, and the force on the body is what the actuators make from their states.  The state is
 then ``[x (12), actuator states]``; the dispatch to each kind's kernels is generated from the
-registry.
+registry.  Every record keeps the demand beside the force achieved, so that saturation shows.
 """
 
 from __future__ import annotations
 
 import math
 
-from auvsim.actuators.body import BODY_ACTUATORS
-from auvsim.core.kernels import block_layout, dispatcher, kernel
+from auvsim.actuators.allocation import allocate_thrusters
+from auvsim.actuators.registry import BODY_ACTUATORS
+from auvsim.actuators.thruster import Thruster
+from auvsim.core.kernels import block_layout, dispatcher, kernel, outlined
 from auvsim.vehicles.kernels6 import rhs6_kernel
 from auvsim.vehicles.model6 import MAX_PITCH
 
 __all__ = ["LAW6", "integrate6", "linear_feedback", "MAX_ACTUATORS6", "N_STATE6", "ACTUATOR_KINDS6",
-           "ACTUATOR_DISPATCH_SOURCES6", "record_width"]
+           "ACTUATOR_DISPATCH_SOURCES6", "record_width", "WORK_HEAD6"]
 
 #: Most actuators of one run, and the longest state (body and actuators).
 MAX_ACTUATORS6 = 8
 N_STATE6 = 12 + MAX_ACTUATORS6
+#: Scratch slots of :func:`integrate6` before the model's own work slots.
+WORK_HEAD6 = 6 * N_STATE6 + 24 + MAX_ACTUATORS6
 #: The kinds of :data:`~auvsim.actuators.BODY_ACTUATORS` in registry order: kind ``i`` is ``ACTUATOR_KINDS6[i]``.
 ACTUATOR_KINDS6: tuple[type, ...] = tuple(BODY_ACTUATORS.values())
+_THRUSTER = ACTUATOR_KINDS6.index(Thruster)
 _allocate, _SRC_ALLOCATE = dispatcher(tuple(cls.allocate_kernel for cls in ACTUATOR_KINDS6), "p, o, demand, u_r",
                                       "allocate_dispatch", default=0.0)
 _rate, _SRC_RATE = dispatcher(tuple(cls.rate_kernel for cls in ACTUATOR_KINDS6), "p, o, s, c", "rate_dispatch",
@@ -41,8 +48,8 @@ ACTUATOR_DISPATCH_SOURCES6 = (_SRC_ALLOCATE, _SRC_RATE, _SRC_FORCES)
 
 
 def record_width(n_actuators: int) -> int:
-    """Columns of a record row: ``t``, 12 states, 6 forces, then each actuator's state and command."""
-    return 19 + 2 * n_actuators
+    """Columns of a record row: ``t``, 12 states, 6 forces achieved, 6 demanded, each actuator's state, each command."""
+    return 25 + 2 * n_actuators
 
 #: The law's block: feed-forward force, 6 x 12 gains (row by row), reference state and its rate.
 LAW6 = block_layout(tau0=6, K=72, x_ref=12, x_ref_rate=12)
@@ -66,52 +73,64 @@ def linear_feedback(q, t, x, tau, e):
 
 
 @kernel
-def _evaluate(q, pa, ia, Vc, t, X, tau, c, e):
-    """The law at ``(t, X)``; with actuators, their commands into ``c`` and their force into ``tau``."""
-    linear_feedback(q, t, X, tau, e)
+def _evaluate(q, pa, ia, Vc, t, X, tau, d, c, e):
+    """The law's demand at ``(t, X)`` into ``d``; with actuators their commands into ``c``; the force into ``tau``."""
+    linear_feedback(q, t, X, d, e)
     na = ia[0]
     if na == 0:
+        for i in range(6):
+            tau[i] = d[i]
         return
     # relative surge speed: u - (R^T V_c)[0], R's first column from the Euler angles
     cth = math.cos(X[4])
     u_r = X[6] - (math.cos(X[5]) * cth * Vc[0] + math.sin(X[5]) * cth * Vc[1] - math.sin(X[4]) * Vc[2])
     for j in range(na):
-        c[j] = _allocate(ia[1 + 2 * j], pa, ia[2 + 2 * j], tau, u_r)
+        c[j] = _allocate(ia[1 + 2 * j], pa, ia[2 + 2 * j], d, u_r)
+    if ia[1 + 2 * na] >= 0:
+        allocate_thrusters(pa, ia, d, c, e, _THRUSTER)
     for i in range(6):
         tau[i] = 0.0
     for j in range(na):
         _forces(ia[1 + 2 * j], pa, ia[2 + 2 * j], X[12 + j], u_r, tau)
 
 
+@outlined  # called from three places where a sample is recorded: compiled once, not three times
 @kernel
-def _derivative(p, q, pa, ia, Vc, t, X, out, tau, c, e, scratch):
+def _evaluate_for_record(q, pa, ia, Vc, t, X, tau, d, c, e):
+    """:func:`_evaluate`, as a function of its own: the stages inline theirs, the records call this one."""
+    _evaluate(q, pa, ia, Vc, t, X, tau, d, c, e)
+
+
+@kernel
+def _derivative(p, q, pa, ia, Vc, t, X, out, tau, d, c, e, scratch):
     """``out = x_dot`` of body and actuators at ``(t, X)``; the model's status (1: pitch singular)."""
-    _evaluate(q, pa, ia, Vc, t, X, tau, c, e)
+    _evaluate(q, pa, ia, Vc, t, X, tau, d, c, e)
     for j in range(ia[0]):
         out[12 + j] = _rate(ia[1 + 2 * j], pa, ia[2 + 2 * j], X[12 + j], c[j])
     return rhs6_kernel(p, X, tau, Vc, out, scratch)
 
 
 @kernel
-def _record(records, row, t, X, tau, c, na):
-    """Row ``[t, X[0:12], tau, actuator states, commands]`` at ``records[row]``; returns the next row."""
+def _record(records, row, t, X, tau, d, c, na):
+    """Row ``[t, X[0:12], tau, demand, actuator states, commands]`` at ``records[row]``; returns the next row."""
     records[row, 0] = t
     for i in range(12):
         records[row, 1 + i] = X[i]
     for i in range(6):
         records[row, 13 + i] = tau[i]
+        records[row, 19 + i] = d[i]
     for j in range(na):
-        records[row, 19 + j] = X[12 + j]
-        records[row, 19 + na + j] = c[j]
+        records[row, 25 + j] = X[12 + j]
+        records[row, 25 + na + j] = c[j]
     return row + 1
 
 
 @kernel
-def _stop(status, q, pa, ia, Vc, n, dt, record_every, X, tau, c, e, records, row):
+def _stop(status, q, pa, ia, Vc, n, dt, record_every, X, tau, d, c, e, records, row):
     """Record the last accepted state (time ``n dt``) unless it is recorded already; ``(status, n, rows)``."""
     if n % record_every != 0:
-        _evaluate(q, pa, ia, Vc, n * dt, X, tau, c, e)
-        row = _record(records, row, n * dt, X, tau, c, ia[0])
+        _evaluate_for_record(q, pa, ia, Vc, n * dt, X, tau, d, c, e)
+        row = _record(records, row, n * dt, X, tau, d, c, ia[0])
     return status, n, row
 
 
@@ -128,10 +147,11 @@ def _stage_status(X, k1, dt):
 def integrate6(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits, w):
     """RK4 from ``x0`` for ``n_steps``; every ``record_every`` steps, and after the last, a record row.
 
-    ``pa``/``ia`` are the actuators' float block and ``[n, kind_0, offset_0, ...]``; ``x0`` holds the
-    12 body states and then the actuator states.  ``w`` is scratch: 6 blocks of :data:`N_STATE6` for
-    the state and the stages, 6 for tau, 12 for the law's errors, :data:`MAX_ACTUATORS6` for the
-    commands, then the model's work slots.
+    ``pa``/``ia`` are the actuators' float block and ``[n, kind_0, offset_0, ..., allocation offset
+    (-1 without thrusters)]``; ``x0`` holds the 12 body states and then the actuator states.  ``w``
+    is scratch: 6 blocks of :data:`N_STATE6` for the state and the stages, 6 for tau, 6 for the
+    demand, 12 for the law's errors, :data:`MAX_ACTUATORS6` for the commands, then the model's work
+    slots (:data:`WORK_HEAD6` before them).
     Returns ``(status, steps, rows)``: status 0 done, 1 pitch singular, 2 outside ``limits``, 3 a stage
     of a step singular (the step too large); the rows of ``records`` written.
     """
@@ -143,15 +163,16 @@ def integrate6(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits,
     k3 = w[4 * m:5 * m]
     k4 = w[5 * m:6 * m]
     tau = w[6 * m:6 * m + 6]
-    e = w[6 * m + 6:6 * m + 18]
-    c = w[6 * m + 18:6 * m + 18 + MAX_ACTUATORS6]
-    scratch = w[6 * m + 18 + MAX_ACTUATORS6:]
+    d = w[6 * m + 6:6 * m + 12]
+    e = w[6 * m + 12:6 * m + 24]
+    c = w[6 * m + 24:6 * m + 24 + MAX_ACTUATORS6]
+    scratch = w[WORK_HEAD6:]
     na = ia[0]
     ns = 12 + na
     for i in range(ns):
         X[i] = x0[i]
-    _evaluate(q, pa, ia, Vc, 0.0, X, tau, c, e)
-    row = _record(records, 0, 0.0, X, tau, c, na)
+    _evaluate_for_record(q, pa, ia, Vc, 0.0, X, tau, d, c, e)
+    row = _record(records, 0, 0.0, X, tau, d, c, na)
     for n in range(n_steps):
         t = n * dt
         # the four stages in one loop, so that the compiled engine inlines the model once, not four times
@@ -173,15 +194,15 @@ def integrate6(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits,
                     S[i] = X[i] + dt * k3[i]
                 ts = t + dt
             k = w[(2 + st) * m:(3 + st) * m]
-            if _derivative(p, q, pa, ia, Vc, ts, S, k, tau, c, e, scratch) != 0:
+            if _derivative(p, q, pa, ia, Vc, ts, S, k, tau, d, c, e, scratch) != 0:
                 status = 1 if st == 0 else _stage_status(X, k1, dt)
-                return _stop(status, q, pa, ia, Vc, n, dt, record_every, X, tau, c, e, records, row)
+                return _stop(status, q, pa, ia, Vc, n, dt, record_every, X, tau, d, c, e, records, row)
         for i in range(ns):
             X[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         for i in range(12):
             if not abs(X[i]) <= limits[i]:
                 return 2, n + 1, row
         if (n + 1) % record_every == 0 or n + 1 == n_steps:
-            _evaluate(q, pa, ia, Vc, t + dt, X, tau, c, e)
-            row = _record(records, row, (n + 1) * dt, X, tau, c, na)
+            _evaluate_for_record(q, pa, ia, Vc, t + dt, X, tau, d, c, e)
+            row = _record(records, row, (n + 1) * dt, X, tau, d, c, na)
     return 0, n_steps, row

@@ -23,11 +23,14 @@ import numpy as np
 from auvsim.core.config import as_array, as_float
 from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.simulation.limits import DIVERGENCE_LIMITS
-from auvsim.simulation.integrate6 import ACTUATOR_KINDS6, MAX_ACTUATORS6, N_STATE6, integrate6, record_width
+from auvsim.actuators.allocation import allocation_block
+from auvsim.actuators.thruster import Thruster
+from auvsim.simulation.integrate6 import (ACTUATOR_KINDS6, MAX_ACTUATORS6, N_STATE6, WORK_HEAD6, integrate6,
+                                           record_width)
 from auvsim.vehicles.kernels6 import WORK6, pack_model6
 from auvsim.vehicles.model6 import MAX_PITCH, STATE6_NAMES, Model6
 
-__all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "ENVELOPE6", "MAX_STEPS6", "MAX_RECORDS6",
+__all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "commands_at", "ENVELOPE6", "MAX_STEPS6", "MAX_RECORDS6",
            "MAX_BATCH_RECORDS6", "PATHS6"]
 
 #: Largest |state| per component before a run is stopped as diverged (the 4-DOF limits, and the same
@@ -35,8 +38,8 @@ __all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "ENVELOPE6
 ENVELOPE6 = MappingProxyType({**{k: DIVERGENCE_LIMITS[k] for k in ("x", "y", "z", "psi", "u", "v", "w", "r")},
                               "phi": DIVERGENCE_LIMITS["psi"], "theta": MAX_PITCH,
                               "p": DIVERGENCE_LIMITS["r"], "q": DIVERGENCE_LIMITS["r"]})
-#: Most steps of one run; most recorded samples of one run (19 numbers each, 35 with 8 actuators: up to
-#: 560 MB) and of a batch.
+#: Most steps of one run; most recorded samples of one run (25 numbers each, 41 with 8 actuators: up to
+#: 656 MB) and of a batch.
 MAX_STEPS6 = 10**9
 MAX_RECORDS6 = 2 * 10**6
 MAX_BATCH_RECORDS6 = 10**7
@@ -95,6 +98,9 @@ class Run6:
     tau : ndarray, shape (n, 6)
         Forces and moments on the body at the recorded times [N, N m]: the law's, or with actuators
         what the actuators make.
+    tau_demand : ndarray, shape (n, 6)
+        What the law demanded (equal to ``tau`` without actuators); ``tau_demand - tau`` is what the
+        actuators did not make: saturation, lags, rows no actuator serves.
     actuators : tuple of str
         The actuators' names (empty without actuators).
     actuator_states, commands : ndarray, shape (n, len(actuators)), or None
@@ -116,6 +122,7 @@ class Run6:
     message: str
     path: str
     labels: tuple = field(default=STATE6_NAMES)
+    tau_demand: np.ndarray | None = None
     actuators: tuple = ()
     actuator_states: np.ndarray | None = None
     commands: np.ndarray | None = None
@@ -124,7 +131,7 @@ class Run6:
 def _pack_actuators(actuators) -> tuple[np.ndarray, np.ndarray, tuple]:
     """The float block, ``[n, kind_0, offset_0, ...]`` and the names of ``actuators``."""
     if isinstance(actuators, (str, bytes)) or not isinstance(actuators, (tuple, list)):
-        raise ConfigTypeError(f"actuators must be a tuple of Fin and Propeller, got {type(actuators).__name__}",
+        raise ConfigTypeError(f"actuators must be a tuple of Fin, Propeller and Thruster, got {type(actuators).__name__}",
                               field="actuators")
     if len(actuators) > MAX_ACTUATORS6:
         raise ConfigError(f"at most {MAX_ACTUATORS6} actuators, got {len(actuators)}", field="actuators")
@@ -140,12 +147,17 @@ def _pack_actuators(actuators) -> tuple[np.ndarray, np.ndarray, tuple]:
     names = tuple(a.name for a in actuators)
     if len(set(names)) != len(names):
         raise ConfigError(f"actuator names must differ, got {list(names)}", field="actuators")
-    rows = [a.served_row for a in actuators]
+    rows = [a.served_row for a in actuators if not isinstance(a, Thruster)]
     for row in set(rows):
         if rows.count(row) > 1:  # each would be allocated the whole demand: twice the force
             shared = [a.name for a in actuators if a.served_row == row]
-            raise ConfigError(f"actuators {', '.join(shared)} all serve {'XYZKMN'[row]}: allocation to a redundant set "
-                              "(least squares) is not built yet; give each row one actuator", field="actuators")
+            raise ConfigError(f"actuators {', '.join(shared)} all serve {'XYZKMN'[row]}: a fin or a propeller is "
+                              "allocated a row of its own (thrusters share rows by least squares)", field="actuators")
+    if any(isinstance(a, Thruster) for a in actuators):
+        ints.append(at)
+        blocks.append(allocation_block(actuators))
+    else:
+        ints.append(-1)
     return (np.concatenate(blocks) if blocks else np.zeros(1)), np.array(ints, dtype=np.int64), names
 
 
@@ -181,8 +193,8 @@ def _prepare(model, x0, duration, dt, law, current, record_every, path, actuator
     pa, ia, names = _pack_actuators(actuators)
     a0 = np.zeros(len(names)) if a0 is None else as_array(a0, "a0", (len(names),))
     for a, start in zip(actuators, a0):
-        if abs(start) > a.limit:
-            raise ConfigError(f"a0: {a.name} starts at {start:g}, beyond its limit {a.limit:g}", field="a0")
+        if a.beyond(np.array([start]))[0]:
+            raise ConfigError(f"a0: {a.name} starts at {start:g}, beyond its limits", field="a0")
         if dt > a.time_constant:  # RK4 on a lag faster than its step is unstable
             raise ConfigError(f"dt = {dt:g} s is longer than {a.name}'s time constant {a.time_constant:g} s; "
                               "reduce dt", field="dt")
@@ -196,13 +208,13 @@ def _run(engine, args, path: str) -> Run6:
     p, q, pa, ia, Vc, x0, dt, n_steps, record_every, n_rows, limits, names = args
     na = len(names)
     records = np.empty((n_rows, record_width(na)))
-    work = np.zeros(6 * N_STATE6 + 18 + MAX_ACTUATORS6 + WORK6)
+    work = np.zeros(WORK_HEAD6 + WORK6)
     status, steps, rows = engine(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits, work)
     message = _STATUS[int(status)] + ("" if status == 0 else f" at t = {steps * dt:.6g} s")
     out = records[:rows]
-    return Run6(t=out[:, 0], x=out[:, 1:13], tau=out[:, 13:19], success=status == 0, status=int(status),
-                message=message, path=path, actuators=names,
-                actuator_states=out[:, 19:19 + na] if na else None, commands=out[:, 19 + na:19 + 2 * na] if na else None)
+    return Run6(t=out[:, 0], x=out[:, 1:13], tau=out[:, 13:19], tau_demand=out[:, 19:25], success=status == 0,
+                status=int(status), message=message, path=path, actuators=names,
+                actuator_states=out[:, 25:25 + na] if na else None, commands=out[:, 25 + na:25 + 2 * na] if na else None)
 
 
 def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearFeedback6 | None = None,
@@ -225,7 +237,7 @@ def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearF
     record_every : int
         Keep every that many steps; the last step is always kept.
     path : {"compiled", "reference"}
-    actuators : tuple of Fin and Propeller, optional
+    actuators : tuple of Fin, Propeller and Thruster, optional
         With actuators the law's output is a demand that they are allocated to
         (:mod:`auvsim.simulation.integrate6`); at most :data:`~auvsim.simulation.integrate6.MAX_ACTUATORS6`.
     a0 : array_like, optional
@@ -233,6 +245,20 @@ def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearF
     """
     args = _prepare(model, x0, duration, dt, law, current, record_every, path, actuators, a0)
     return _run(_compiled_engine() if path == "compiled" else integrate6, args, path)
+
+
+def commands_at(law: LinearFeedback6 | None, actuators, x, current=(0.0, 0.0, 0.0), t: float = 0.0) -> np.ndarray:
+    """The actuators' commands at state ``x`` (12 body states) and time ``t``: the allocation of the law's demand."""
+    from auvsim.simulation.integrate6 import _evaluate
+
+    law = LinearFeedback6() if law is None else law
+    pa, ia, names = _pack_actuators(actuators)
+    X = np.zeros(N_STATE6)
+    X[:12] = as_array(x, "x0", (12,))
+    c = np.zeros(MAX_ACTUATORS6)
+    _evaluate(law.pack(), pa, ia, as_array(current, "current", (3,)), float(t), X, np.zeros(6), np.zeros(6), c,
+              np.zeros(12))
+    return c[:len(names)].copy()
 
 
 def simulate6_batch(model: Model6, x0s: Sequence, duration: float, dt: float = 0.01,

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from auvsim.actuators.registry import BODY_ACTUATORS, MAX_BODY_ACTUATORS, actuators_from_tables, actuators_to_toml
 from auvsim.core.config import FrozenMap, as_float, as_vector, check_keys, preset_names, read_toml, resolve_preset
 from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.vehicles.parameters import CONVENTIONS, MAX_PARAMETER
@@ -58,7 +59,8 @@ _COEFFICIENT = re.compile(r"^([XYZKMN])_((?:[uvwpqr]2?)+)$")
 #: Power codes of a factor: ``x``, ``x|x|`` (a letter written twice), ``x^2`` (a letter followed by 2).
 POWER_LINEAR, POWER_ABS, POWER_SQUARE = 1, 2, 3
 _ADDED_MASS = re.compile(r"^([XYZKMN])_([uvwpqr])dot$")
-TOP_LEVEL_KEYS = ("name", "description", "dof", "convention", "rigid_body", "added_mass", "hydrodynamics")
+TOP_LEVEL_KEYS = ("name", "description", "dof", "convention", "rigid_body", "added_mass", "hydrodynamics",
+                  "actuators")
 RIGID_BODY_KEYS = ("m", "r_g", "r_b", "inertia", "W", "B")
 
 
@@ -124,6 +126,9 @@ class Vehicle6:
     hydrodynamics : Mapping[str, float]
         Coefficients by name (see :func:`parse_coefficient`), in the units that make their term a
         force [N] or moment [N m].
+    actuators : tuple
+        The actuators it carries (:data:`auvsim.actuators.BODY_ACTUATORS` kinds), in order; at most
+        :data:`~auvsim.actuators.registry.MAX_BODY_ACTUATORS`, names unique.
     name, description : str
     """
 
@@ -137,6 +142,7 @@ class Vehicle6:
     hydrodynamics: Mapping[str, float] = field(default_factory=dict)
     name: str = "vehicle6"
     description: str = ""
+    actuators: tuple = ()
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -168,6 +174,7 @@ class Vehicle6:
             raise ConfigTypeError(f"name must be a non-empty string, got {self.name!r}", field="name")
         if not isinstance(self.description, str):
             raise ConfigTypeError(f"description must be a string, got {self.description!r}", field="description")
+        set_(self, "actuators", _checked_actuators(self.actuators))
 
     @staticmethod
     def _checked(section: str, table: Any, parse) -> dict[str, float]:
@@ -202,6 +209,23 @@ class Vehicle6:
         return self.inertia[2][2]
 
 
+def _checked_actuators(actuators: Any) -> tuple:
+    if isinstance(actuators, (str, bytes)) or not isinstance(actuators, (tuple, list)):
+        raise ConfigTypeError(f"actuators must be a tuple of actuators, got {type(actuators).__name__}",
+                              field="actuators")
+    if len(actuators) > MAX_BODY_ACTUATORS:
+        raise ConfigError(f"at most {MAX_BODY_ACTUATORS} actuators, got {len(actuators)}", field="actuators")
+    kinds = tuple(BODY_ACTUATORS.values())
+    for a in actuators:
+        if type(a) not in kinds:
+            raise ConfigTypeError(f"actuators: {a!r} is not one of {', '.join(c.__name__ for c in kinds)}",
+                                  field="actuators")
+    names = [a.name for a in actuators]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"actuator names must differ, got {names}", field="actuators")
+    return tuple(actuators)
+
+
 def _added_mass_entry(name: str) -> tuple[int, int]:
     """``(row, column)`` of the added-mass matrix for a derivative name like ``Y_rdot``."""
     if not isinstance(name, str) or _ADDED_MASS.match(name) is None:
@@ -217,7 +241,8 @@ def vehicle6_from_dict(data: Mapping[str, Any], *, name: str | None = None) -> V
 
     The file has ``dof = 6``, ``convention`` (``"fossen"``, the default, or ``"paper"``), a
     ``[rigid_body]`` table (``m``, ``r_g``, ``r_b``, ``inertia``, ``W``, ``B``), an
-    ``[added_mass]`` table and a ``[hydrodynamics]`` table.
+    ``[added_mass]`` table, a ``[hydrodynamics]`` table and optionally ``[actuators.<name>]`` tables
+    (:mod:`auvsim.actuators.registry`; the convention does not apply to them).
     """
     if not isinstance(data, Mapping):
         raise ConfigTypeError(f"a 6-DOF vehicle must be a table, got {type(data).__name__}", field="vehicle")
@@ -241,7 +266,8 @@ def vehicle6_from_dict(data: Mapping[str, Any], *, name: str | None = None) -> V
                            for k, v in table.items()}
     return Vehicle6(m=body["m"], r_g=body["r_g"], r_b=body.get("r_b", (0.0, 0.0, 0.0)), inertia=body["inertia"],
                     W=body["W"], B=body["B"], name=name or data.get("name", "vehicle6"),
-                    description=data.get("description", ""), **tables)
+                    description=data.get("description", ""), actuators=actuators_from_tables(data.get("actuators", {})),
+                    **tables)
 
 
 def _convention(value: Any) -> bool:
@@ -297,4 +323,6 @@ def vehicle_to_toml6(v: Vehicle6, table: str | None = None) -> str:
              "inertia = [" + ", ".join("[" + ", ".join(map(num, row)) + "]" for row in v.inertia) + "]"]
     for section in ("added_mass", "hydrodynamics"):
         lines += ["", f"[{prefix}{section}]", *(f"{k} = {num(x)}" for k, x in getattr(v, section).items())]
+    if v.actuators:
+        lines += ["", actuators_to_toml(v.actuators, f"{prefix}actuators").rstrip()]
     return "\n".join(lines) + "\n"
