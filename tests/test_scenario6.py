@@ -20,7 +20,7 @@ REMUS = load_vehicle6("remus100")
 
 
 def test_the_presets_load_and_run_to_their_targets():
-    assert scenario6_presets() == ["remus-depth-change", "remus-turn"]
+    assert scenario6_presets() == ["remus-depth-change", "remus-turn", "remus-turn-fins"]
     turn = load_scenario6("remus-turn").run()
     assert turn.success and turn.x[-1, 11] == pytest.approx(0.05, abs=1e-3)
     assert abs(turn.x[-1, 2]) < 0.01  # the net buoyancy is fed forward: no depth offset
@@ -32,7 +32,9 @@ def test_the_autopilot_is_the_linear_feedback_it_says():
     law = Autopilot6(speed=1.5, heading=0.2, heading_rate=0.05, depth=3.0).law(REMUS)
     K = np.asarray(law.K)
     assert K[0, 6] == AUTOPILOT_GAINS["k_u"] and K[5, 5] == AUTOPILOT_GAINS["k_psi"]
-    assert K[4, 4] == AUTOPILOT_GAINS["k_theta"] and np.count_nonzero(K) == 7
+    assert K[4, 4] == AUTOPILOT_GAINS["k_theta"] and np.count_nonzero(K) == 7  # k_z_theta is 0 by default
+    pitched = np.asarray(Autopilot6(gains={"k_z_theta": 0.1}).law(REMUS).K)
+    assert pitched[4, 2] == -0.1 * AUTOPILOT_GAINS["k_theta"]  # too shallow (z < depth): nose down
     assert law.tau0[0] == pytest.approx(1.62 * 1.5**2) and law.tau0[2] == pytest.approx(REMUS.B - REMUS.W)
     assert law.x_ref[2] == 3.0 and law.x_ref[5] == 0.2 and law.x_ref_rate[5] == 0.05 and law.x_ref[11] == 0.05
 
@@ -62,11 +64,12 @@ def test_auvsim_simulate_writes_a_6dof_run_data_first_and_replaces_its_own_resul
     out = tmp_path / "turn"
     assert main(["simulate", "remus-turn", "--out", str(out), "--set", "duration=10"]) == 0
     assert "remus-turn: remus100, 6-DOF" in capsys.readouterr().out
-    assert sorted(p.name for p in out.iterdir()) == ["states.png", "summary.json", "timeseries.csv",
+    assert sorted(p.name for p in out.iterdir()) == ["inputs.png", "states.png", "summary.json", "timeseries.csv",
                                                      "trajectory_2d.png"]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["success"] and summary["dof"] == 6 and summary["samples"] == 101
-    assert summary["figures"] == {"trajectory_2d.png": "written", "states.png": "written"}
+    assert summary["figures"] == {"trajectory_2d.png": "written", "states.png": "written", "inputs.png": "written"}
+    assert summary["actuators"] == {} and summary["metrics"]["max_force_shortfall"] == 0.0
     rows = (out / "timeseries.csv").read_text().splitlines()
     assert rows[0].split(",")[:4] == ["t", "x", "y", "z"] and len(rows) == 102
     (tmp_path / "again.toml").write_text(summary["scenario_toml"])
@@ -127,14 +130,15 @@ def test_a_figure_that_cannot_be_drawn_costs_nothing_else(tmp_path, monkeypatch,
     assert main(["simulate", "remus-turn", "--out", str(out), "--quiet", "--set", "duration=2"]) == 4
     assert "figure states.png could not be drawn: RuntimeError: no canvas" in capsys.readouterr().err
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["figures"] == {"trajectory_2d.png": "written", "states.png": "failed: RuntimeError: no canvas"}
+    assert summary["figures"] == {"trajectory_2d.png": "written", "states.png": "failed: RuntimeError: no canvas",
+                                  "inputs.png": "written"}
     assert (out / "timeseries.csv").stat().st_size > 0 and not (out / "states.png").exists()
 
 
 def test_a_misspelt_6dof_preset_is_suggested_and_listed(capsys):
     assert main(["simulate", "remus-tun"]) == 2
     err = capsys.readouterr().err
-    assert "did you mean 'remus-turn'?" in err and "6-DOF: remus-depth-change, remus-turn" in err
+    assert "did you mean 'remus-turn'?" in err and "6-DOF: remus-depth-change, remus-turn, remus-turn-fins" in err
 
 
 @pytest.mark.parametrize("command", [["analyze", "remus-turn"],
@@ -149,3 +153,40 @@ def test_show_prints_a_6dof_scenario_that_loads_back(tmp_path, capsys):
     path = tmp_path / "s.toml"
     path.write_text(capsys.readouterr().out)
     assert load_scenario6(path) == load_scenario6("remus-turn", settings=["duration=7"])
+
+
+def test_the_turn_through_the_vehicle_s_actuators_holds_its_rate_and_depth_and_reports_saturation(tmp_path):
+    """remus-turn-fins: the rudder holds the turn, the stern planes the depth (through pitch); heading into
+    the current the earth-fixed 1.5 m/s needs more than the propeller's 1525 rpm, and the run says so."""
+    out = tmp_path / "fins"
+    assert main(["simulate", "remus-turn-fins", "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    m, act = summary["metrics"], summary["actuators"]
+    assert m["final_r"] == pytest.approx(0.05, abs=1e-3) and abs(m["final_z"]) < 0.05 and m["max_abs_pitch"] < 0.01
+    assert act["rudder"]["saturation_fraction"] == 0.0 and act["stern_planes"]["saturation_fraction"] == 0.0
+    assert 0.3 < act["propeller"]["saturation_fraction"] < 0.7
+    assert act["propeller"]["max_abs_state"] == pytest.approx(1525 * 2 * np.pi / 60)
+    assert m["max_force_shortfall"] > 1.0  # the thrust it could not make
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert header[-6:] == ["propeller", "rudder", "stern_planes", "propeller_command", "rudder_command",
+                           "stern_planes_command"] and "tau_X_demand" in header
+    data = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
+    assert np.all(np.abs(data["rudder"]) <= REMUS.actuators[1].max_angle * (1 + 1e-12))
+    np.testing.assert_allclose(data["tau_Y"] * -6.15, data["tau_N"] * 9.64, atol=1e-12)  # Y and N: the rudder's only
+    np.testing.assert_allclose(data["tau_Z"] * -6.15, data["tau_M"] * -9.64, atol=1e-12)  # Z and M: the planes' only
+
+
+def test_ballast_trims_the_weight_and_the_vehicle_must_declare_actuators_to_use_them():
+    s = load_scenario6("remus-turn-fins")
+    v = s.trimmed_vehicle()
+    assert v.W == pytest.approx(REMUS.B) and v.m == pytest.approx(REMUS.m * REMUS.B / REMUS.W)
+    turn = load_scenario6("remus-turn")
+    assert turn.trimmed_vehicle() is turn.vehicle
+    with pytest.raises(ConfigError) as info:
+        s.replace(vehicle=REMUS.replace(actuators=()))
+    assert info.value.field == "actuation"
+    for settings, field in ((["actuation=fins"], "actuation"), (["ballast=1e6"], "ballast")):
+        with pytest.raises(ConfigError) as info:
+            load_scenario6("remus-turn-fins", settings=settings)
+        assert info.value.field == field
+    assert scenario6_from_dict(tomllib.loads(scenario6_to_toml(s))) == s

@@ -3,7 +3,11 @@
 The same directory rules as a 4-DOF run (:mod:`auvsim.io.outdir`): the data is in place before any
 figure is drawn, a directory is replaced whole when it is auvsim's own, and ``summary.json`` carries
 the keys that mark a directory as auvsim's.  The figures are ``trajectory_2d.png`` (the track, north
-up) and ``states.png`` (the twelve states against time).
+up), ``states.png`` (the twelve states against time) and ``inputs.png`` (the forces demanded and
+made; with actuators, each actuator's state and command against its limits).  With actuators,
+``timeseries.csv`` has a column for each actuator's state (its name) and command
+(``<name>_command``), and ``summary.json`` their saturation and rate-limited fractions
+(:func:`auvsim.analysis.actuation6.actuator_metrics`).
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from auvsim.analysis.actuation6 import actuator_metrics
 from auvsim.io.figures import FigureError, _reason
 from auvsim.io.outdir import SUMMARY_FILE, TIMESERIES_FILE, _plan, _put_data_in_place, _replace_file, _tidy
 from auvsim.simulation.scenario6 import Scenario6, scenario6_to_toml
@@ -23,23 +28,36 @@ from auvsim.simulation.six_dof import Run6
 __all__ = ["FIGURES6", "timeseries6_csv", "summary6_dict", "write_results6", "metrics6"]
 
 #: The figures of a 6-DOF run, in writing order.
-FIGURES6 = ("trajectory_2d.png", "states.png")
+FIGURES6 = ("trajectory_2d.png", "states.png", "inputs.png")
 TAU6_NAMES = ("tau_X", "tau_Y", "tau_Z", "tau_K", "tau_M", "tau_N")
+DEMAND6_NAMES = tuple(f"{name}_demand" for name in TAU6_NAMES)
 
 
 def timeseries6_csv(run: Run6) -> str:
-    """Header ``t``, the twelve states, the six forces; one row per recorded sample, numbers as repr."""
-    columns = ["t", *run.labels, *TAU6_NAMES]
-    rows = np.column_stack([run.t, run.x, run.tau])
+    """Header ``t``, the twelve states, the six forces made and demanded, then each actuator's state and command.
+
+    One row per recorded sample, numbers as repr.
+    """
+    columns = ["t", *run.labels, *TAU6_NAMES, *DEMAND6_NAMES, *run.actuators,
+               *(f"{name}_command" for name in run.actuators)]
+    parts = [run.t, run.x, run.tau, run.tau_demand]
+    if run.actuators:
+        parts += [run.actuator_states, run.commands]
+    rows = np.column_stack(parts)
     return ",".join(columns) + "\n" + "".join(",".join(repr(float(x)) for x in row) + "\n" for row in rows)
 
 
 def metrics6(run: Run6) -> dict[str, float]:
-    """Final position and speed, largest roll and pitch, final heading rate."""
+    """Final position and speed, largest roll and pitch, final heading rate, largest shortfall of the force.
+
+    ``max_force_shortfall`` is the largest ``|tau_demand - tau|`` over the rows and samples [N or N m]:
+    0 without actuators; with them, what saturation, lags and unserved rows cost.
+    """
     x = run.x
     return {"final_x": float(x[-1, 0]), "final_y": float(x[-1, 1]), "final_z": float(x[-1, 2]),
             "final_speed": float(np.linalg.norm(x[-1, 6:9])), "max_abs_roll": float(np.abs(x[:, 3]).max()),
-            "max_abs_pitch": float(np.abs(x[:, 4]).max()), "final_r": float(x[-1, 11])}
+            "max_abs_pitch": float(np.abs(x[:, 4]).max()), "final_r": float(x[-1, 11]),
+            "max_force_shortfall": float(np.abs(run.tau_demand - run.tau).max())}
 
 
 def summary6_dict(run: Run6, scenario: Scenario6, files, figures) -> dict:
@@ -47,9 +65,14 @@ def summary6_dict(run: Run6, scenario: Scenario6, files, figures) -> dict:
 
     def plain(v):
         return v if math.isfinite(v) else None
+    actuators = scenario.actuators()
     return {"scenario": scenario.name, "description": scenario.description, "dof": 6, "success": bool(run.success),
-            "status": "ok" if run.success else "diverged", "status_code": run.status, "message": run.message, "path": run.path, "samples": int(run.t.size),
-            "metrics": {k: plain(v) for k, v in metrics6(run).items()}, "scenario_toml": scenario6_to_toml(scenario),
+            "status": "ok" if run.success else "diverged", "status_code": run.status, "message": run.message,
+            "path": run.path, "samples": int(run.t.size),
+            "metrics": {k: plain(v) for k, v in metrics6(run).items()},
+            "actuators": {name: {k: plain(v) for k, v in m.items()}
+                          for name, m in (actuator_metrics(run, actuators).items() if actuators else ())},
+            "scenario_toml": scenario6_to_toml(scenario),
             "auvsim_version": __version__, "files": list(files), "figures": dict(figures)}
 
 
@@ -66,7 +89,7 @@ def _figure(run: Run6, scenario: Scenario6, name: str) -> bytes:
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True)
         ax.legend()
-    else:
+    elif name == "states.png":
         fig = Figure(figsize=(11, 8), layout="constrained")
         axes = fig.subplots(4, 3, sharex=True)
         for k, ax in enumerate(axes.T.flat):
@@ -75,10 +98,46 @@ def _figure(run: Run6, scenario: Scenario6, name: str) -> bytes:
             ax.grid(True)
         for ax in axes[-1]:
             ax.set_xlabel("time [s]")
+    else:
+        fig = _inputs_figure(run, scenario)
     fig.suptitle(f"{scenario.name}: {scenario.vehicle.name}, 6-DOF")
     buffer = io.BytesIO()
     FigureCanvasAgg(fig).print_png(buffer)
     return buffer.getvalue()
+
+
+def _inputs_figure(run: Run6, scenario: Scenario6):
+    """The six forces demanded and made; below, each actuator's state and command with its limits."""
+    from matplotlib.figure import Figure
+
+    actuators = scenario.actuators()
+    rows = 2 + (len(actuators) + 2) // 3
+    fig = Figure(figsize=(11, 2.4 * rows), layout="constrained")
+    grid = fig.add_gridspec(rows, 3)
+    for k, label in enumerate(TAU6_NAMES):
+        ax = fig.add_subplot(grid[k // 3, k % 3])
+        ax.plot(run.t, run.tau_demand[:, k], "k--", lw=1, label="demanded")
+        ax.plot(run.t, run.tau[:, k], "b-", lw=1.2, label="made")
+        ax.set_ylabel(label + (" [N m]" if k >= 3 else " [N]"))
+        ax.grid(True)
+        if k == 0:
+            ax.legend(fontsize=8)
+    for j, a in enumerate(actuators):
+        ax = fig.add_subplot(grid[2 + j // 3, j % 3])
+        ax.plot(run.t, run.commands[:, j], "k--", lw=1, label="command")
+        ax.plot(run.t, run.actuator_states[:, j], "r-", lw=1.2, label="state")
+        lo, hi = a.bounds
+        for level in (lo, hi):
+            ax.axhline(level, color="gray", lw=0.8, ls=":")
+        span = max(hi - lo, 1e-12)
+        ax.set_ylim(lo - 0.25 * span, hi + 0.25 * span)
+        ax.set_ylabel(f"{a.name} [{a.unit}]")
+        ax.grid(True)
+        if j == 0:
+            ax.legend(fontsize=8)
+    for ax in fig.axes[-3:]:
+        ax.set_xlabel("time [s]")
+    return fig
 
 
 def _summary_bytes(run, scenario, files, figures) -> bytes:

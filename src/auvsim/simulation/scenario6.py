@@ -11,6 +11,8 @@ buoyancy fed forward.  Files::
     duration = 120.0              # s
     dt = 0.01                     # s, RK4
     record_every = 10
+    actuation = "ideal"           # or "vehicle": the vehicle's own actuators (fins, propeller, thrusters)
+    ballast = 0.0                 # N of trim weight added at the centre of gravity (B - W trims it neutral)
     [x0]                          # any of x y z phi theta psi u v w p q r (SI, radians)
     u = 1.5
     [autopilot]                   # speed [m/s], heading [rad], heading_rate [rad/s], depth [m], gains
@@ -37,26 +39,35 @@ from auvsim.core.config import (FrozenMap, as_float, as_vector, check_keys, pres
                                 resolve_preset)
 from auvsim.core.errors import ConfigError, ConfigTypeError, suggest
 from auvsim.simulation.settings import parse_setting
-from auvsim.simulation.six_dof import PATHS6, LinearFeedback6, Run6, simulate6
+from auvsim.simulation.six_dof import PATHS6, LinearFeedback6, Run6, commands_at, simulate6
 from auvsim.vehicles.body6 import Vehicle6, load_vehicle6, vehicle_to_toml6
 from auvsim.vehicles.model6 import STATE6_NAMES, _terms, hydrodynamic_forces, model6
 
-__all__ = ["Scenario6", "Autopilot6", "AUTOPILOT_GAINS", "load_scenario6", "scenario6_presets", "is_scenario6",
+__all__ = ["Scenario6", "Autopilot6", "AUTOPILOT_GAINS", "ACTUATIONS6", "start_commands", "load_scenario6", "scenario6_presets", "is_scenario6",
            "scenario6_to_toml"]
 
 #: Feedback gains of the autopilot: surge [N s/m], heading [N m/rad, N m s/rad], depth [N/m, N s/m], pitch
 #: hold [N m/rad, N m s/rad].  The pitch hold must beat the Munk moment of REMUS 100 at cruise, about
 #: 54 N m per radian of angle of attack, and the heading loop its yaw instability (+1.0 1/s).
 AUTOPILOT_GAINS = MappingProxyType({"k_u": 20.0, "k_psi": 100.0, "k_r": 40.0, "k_z": 30.0, "k_w": 40.0,
-                                    "k_theta": 300.0, "k_q": 60.0})
+                                    "k_theta": 300.0, "k_q": 60.0, "k_z_theta": 0.0})
 TOP_KEYS = ("dof", "name", "description", "vehicle", "duration", "dt", "record_every", "path", "x0", "autopilot",
-            "current")
+            "current", "actuation", "ballast")
+#: Registry: actuation -> the actuators of the run, from the vehicle.  ``ideal``: none, the autopilot's
+#: forces act on the body as they are; ``vehicle``: the vehicle's own actuators, allocated the forces.
+ACTUATIONS6 = MappingProxyType({"ideal": lambda vehicle: (), "vehicle": lambda vehicle: vehicle.actuators})
 AUTOPILOT_KEYS = ("speed", "heading", "heading_rate", "depth", "gains")
 
 
 @dataclass(frozen=True)
 class Autopilot6:
-    """Hold ``speed`` [m/s], ``heading`` [rad] turning at ``heading_rate`` [rad/s], ``depth`` [m], zero pitch."""
+    """Hold ``speed`` [m/s], ``heading`` [rad] turning at ``heading_rate`` [rad/s], ``depth`` [m], zero pitch.
+
+    The depth is held by a heave force (``k_z``, ``k_w``), which a torpedo's actuators cannot make,
+    and, with the gain ``k_z_theta`` [rad/m], by pitching: the pitch reference becomes
+    ``-k_z_theta (depth - z)`` (nose down when too shallow), so that the stern planes steer the
+    depth.  It is proportional only: a net buoyancy leaves a steady depth offset.
+    """
 
     speed: float = 1.5
     heading: float = 0.0
@@ -83,6 +94,7 @@ class Autopilot6:
         K[0, 6] = g["k_u"]
         K[2, 2], K[2, 8] = g["k_z"], g["k_w"]
         K[4, 4], K[4, 10] = g["k_theta"], g["k_q"]
+        K[4, 2] = -g["k_theta"] * g["k_z_theta"]
         K[5, 5], K[5, 11] = g["k_psi"], g["k_r"]
         # the X row of every hydrodynamic term at nu = (u, 0, 0, 0, 0, 0): the drag of the held speed
         # through still water (a current changes it; the proportional term takes up the rest)
@@ -109,6 +121,8 @@ class Scenario6:
     path: str = "compiled"
     name: str = "scenario6"
     description: str = ""
+    actuation: str = "ideal"
+    ballast: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.vehicle, Vehicle6):
@@ -120,6 +134,13 @@ class Scenario6:
             raise ConfigTypeError("autopilot must be an Autopilot6", field="autopilot")
         if self.path not in PATHS6:
             raise ConfigError(f"path must be one of {', '.join(PATHS6)}, got {self.path!r}", field="path")
+        if not isinstance(self.actuation, str) or self.actuation not in ACTUATIONS6:
+            raise ConfigError(f"actuation must be one of {', '.join(ACTUATIONS6)}, got {self.actuation!r}",
+                              field="actuation")
+        object.__setattr__(self, "ballast", as_float(self.ballast, "ballast", max_abs=self.vehicle.W))
+        if self.actuation == "vehicle" and not self.vehicle.actuators:
+            raise ConfigError(f"actuation = \"vehicle\", but {self.vehicle.name} declares no actuators "
+                              "([actuators.<name>] tables in its file)", field="actuation")
         if not isinstance(self.name, str) or not self.name:
             raise ConfigTypeError(f"name must be a non-empty string, got {self.name!r}", field="name")
         if not isinstance(self.description, str):
@@ -133,11 +154,37 @@ class Scenario6:
     def replace(self, **changes: Any) -> Scenario6:
         return dataclasses.replace(self, **changes)
 
+    def trimmed_vehicle(self) -> Vehicle6:
+        """The vehicle with its ballast: weight ``W + ballast`` and mass ``m (1 + ballast / W)``, at r_g."""
+        if self.ballast == 0.0:
+            return self.vehicle
+        v = self.vehicle
+        if v.W == 0.0:
+            raise ConfigError("ballast needs a vehicle with a weight W > 0", field="ballast")
+        return v.replace(W=v.W + self.ballast, m=v.m * (1.0 + self.ballast / v.W))
+
+    def actuators(self) -> tuple:
+        """The actuators of the run (:data:`ACTUATIONS6`)."""
+        return ACTUATIONS6[self.actuation](self.vehicle)
+
     def run(self, path: str | None = None) -> Run6:
-        """Simulate it (:func:`auvsim.simulation.six_dof.simulate6`)."""
-        law = self.autopilot.law(self.vehicle) if self.autopilot is not None else None
-        return simulate6(model6(self.vehicle), self.x0, self.duration, self.dt, law, current=self.current,
-                         record_every=self.record_every, path=path or self.path)
+        """Simulate it (:func:`auvsim.simulation.six_dof.simulate6`).
+
+        With actuators, each starts at its command at t = 0, within its limits: a run that starts
+        at its cruise speed starts with its propeller turning.
+        """
+        vehicle = self.trimmed_vehicle()
+        law = self.autopilot.law(vehicle) if self.autopilot is not None else None
+        actuators = self.actuators()
+        a0 = start_commands(law, actuators, self.x0, self.current) if actuators else None
+        return simulate6(model6(vehicle), self.x0, self.duration, self.dt, law, current=self.current,
+                         record_every=self.record_every, path=path or self.path, actuators=actuators, a0=a0)
+
+
+def start_commands(law: LinearFeedback6 | None, actuators: tuple, x0, current) -> np.ndarray:
+    """Each actuator's command at t = 0 (the allocation of the law's demand), clipped to its limits."""
+    return np.array([min(max(c, a.bounds[0]), a.bounds[1])
+                     for c, a in zip(commands_at(law, actuators, x0, current), actuators)])
 
 
 def _set(data: dict, key: str, value: Any) -> None:
@@ -188,7 +235,8 @@ def scenario6_from_dict(data: Mapping[str, Any], base: Path | None = None) -> Sc
                      dt=as_float(data.get("dt", 0.01), "dt", positive=True), record_every=record_every,
                      autopilot=autopilot, current=current.get("velocity", (0.0, 0.0, 0.0)),
                      path=data.get("path", "compiled"), name=data.get("name", "scenario6"),
-                     description=data.get("description", ""))
+                     description=data.get("description", ""), actuation=data.get("actuation", "ideal"),
+                     ballast=data.get("ballast", 0.0))
 
 
 def load_scenario6(name_or_path: str | Path, settings: Iterable[str] = ()) -> Scenario6:
@@ -236,7 +284,7 @@ def scenario6_to_toml(s: Scenario6) -> str:
     """``s`` as a 6-DOF scenario file, its vehicle inline, that :func:`load_scenario6` reads back equal."""
     lines = ["dof = 6", f"name = {json.dumps(s.name)}", f"description = {json.dumps(s.description)}",
              f"duration = {s.duration!r}", f"dt = {s.dt!r}", f"record_every = {s.record_every}",
-             f"path = {json.dumps(s.path)}", "", "[x0]", *(f"{k} = {x!r}" for k, x in zip(STATE6_NAMES, s.x0)),
+             f"path = {json.dumps(s.path)}", f"actuation = {json.dumps(s.actuation)}", f"ballast = {s.ballast!r}", "", "[x0]", *(f"{k} = {x!r}" for k, x in zip(STATE6_NAMES, s.x0)),
              "", "[current]", f"velocity = [{', '.join(repr(x) for x in s.current)}]"]
     if s.autopilot is not None:
         a = s.autopilot
