@@ -89,12 +89,12 @@ def test_remus_at_a_constant_shaft_speed_reaches_the_root_of_thrust_equals_drag(
 
 
 @pytest.mark.parametrize("build, field", [
-    (lambda: Fin("r", forces={"Q": 1.0}, max_angle=0.2, max_rate=1.0, time_constant=0.1), "actuators.r.forces.Q"),
-    (lambda: Fin("r", forces={}, max_angle=0.2, max_rate=1.0, time_constant=0.1), "actuators.r.forces"),
-    (lambda: Fin("r", forces={"N": 1.0}, max_angle=0.0, max_rate=1.0, time_constant=0.1), "actuators.r.max_angle"),
-    (lambda: Fin("r", forces={"N": "x"}, max_angle=0.2, max_rate=1.0, time_constant=0.1), "actuators.r.forces.N"),
-    (lambda: Propeller("p", k_T=1.0, k_Q=0.0, max_speed=10.0, time_constant=0.0), "actuators.p.time_constant"),
-    (lambda: Propeller("p", k_T=float("nan"), k_Q=0.0, max_speed=10.0, time_constant=0.1), "actuators.p.k_T"),
+    (lambda: Fin("rud", forces={"Q": 1.0}, max_angle=0.2, max_rate=1.0, time_constant=0.1), "actuators.rud.forces.Q"),
+    (lambda: Fin("rud", forces={}, max_angle=0.2, max_rate=1.0, time_constant=0.1), "actuators.rud.forces"),
+    (lambda: Fin("rud", forces={"N": 1.0}, max_angle=0.0, max_rate=1.0, time_constant=0.1), "actuators.rud.max_angle"),
+    (lambda: Fin("rud", forces={"N": "x"}, max_angle=0.2, max_rate=1.0, time_constant=0.1), "actuators.rud.forces.N"),
+    (lambda: Propeller("shaft", k_T=1.0, k_Q=0.0, max_speed=10.0, time_constant=0.0), "actuators.shaft.time_constant"),
+    (lambda: Propeller("shaft", k_T=float("nan"), k_Q=0.0, max_speed=10.0, time_constant=0.1), "actuators.shaft.k_T"),
 ])
 def test_bad_actuator_fields_are_named(build, field):
     with pytest.raises(ConfigError) as info:
@@ -190,8 +190,8 @@ def test_bad_actuator_sets_are_named(actuators, a0, dt, field):
 
 def test_a_fin_without_a_coefficient_and_an_actuator_without_a_name_are_refused():
     with pytest.raises(ConfigError) as info:
-        Fin("r", forces={"N": 0.0}, max_angle=0.2, max_rate=1.0, time_constant=0.1)
-    assert info.value.field == "actuators.r.forces"
+        Fin("rud", forces={"N": 0.0}, max_angle=0.2, max_rate=1.0, time_constant=0.1)
+    assert info.value.field == "actuators.rud.forces"
     for name in (None, "", ["a"]):
         with pytest.raises(ConfigError):
             Propeller(name, k_T=1e-4, k_Q=0.0, max_speed=100.0, time_constant=0.1)

@@ -185,7 +185,7 @@ def test_ballast_trims_the_weight_and_the_vehicle_must_declare_actuators_to_use_
     with pytest.raises(ConfigError) as info:
         s.replace(vehicle=REMUS.replace(actuators=()))
     assert info.value.field == "actuation"
-    for settings, field in ((["actuation=fins"], "actuation"), (["ballast=1e6"], "ballast")):
+    for settings, field in ((["actuation=fins"], "actuation"), (["ballast=-299"], "ballast")):
         with pytest.raises(ConfigError) as info:
             load_scenario6("remus-turn-fins", settings=settings)
         assert info.value.field == field

@@ -116,18 +116,35 @@ def test_a_thruster_run_is_the_same_on_both_engines_and_holds_a_sway_offset():
         np.testing.assert_allclose(r.commands[k], _allocate(SET4, r.tau_demand[k])[0], atol=1e-12)
 
 
-def test_a_thruster_shares_no_row_with_a_fin_that_serves_it():
-    """The rudder serves N: the thrusters leave N to it and make only X and Y."""
-    rudder = load_vehicle6("remus100").actuators[1]
-    pa, ia, _ = _pack_actuators((rudder, *SET4))
-    assert list(pa[ia[-1]:ia[-1] + 6]) == [1.0, 1.0, 0.0, 0.0, 0.0, 0.0]
+def test_tunnel_thrusters_serve_sway_and_yaw_beside_a_propeller_and_may_not_share_a_fin_s_row():
+    """A propeller on X with bow and stern tunnel thrusters on Y and N; a rudder on N with them is refused
+    (the rudder is allocated the whole N demand, and the thrusters' N would come on top)."""
+    propeller, rudder = load_vehicle6("remus100").actuators[:2]
+    pa, ia, _ = _pack_actuators((propeller, *SET4[2:]))
+    assert list(pa[ia[-1]:ia[-1] + 6]) == [0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    with pytest.raises(ConfigError, match="thruster bow acts on N"):
+        _pack_actuators((rudder, *SET4[2:]))
+
+
+@pytest.mark.parametrize("name", ["bow thruster", "a.b", "u", "tau_X", "fin_command", "", "9th"])
+def test_an_actuator_name_must_be_a_plain_word_that_is_no_column_already(name):
+    with pytest.raises((ConfigError, TypeError)):
+        _thruster(name, (0, 1, 0), (0.6, 0, 0))
+
+
+def test_a_thruster_direction_reads_back_equal():
+    t = _thruster("bow", (1.0, 1.0, 0.0), (0.6, 0, 0))
+    assert t.direction == pytest.approx((math.sqrt(0.5), math.sqrt(0.5), 0.0))
+    again = Thruster(t.name, direction=t.direction, position=t.position, min_thrust=t.min_thrust,
+                     max_thrust=t.max_thrust, time_constant=t.time_constant)
+    assert again == t
 
 
 @pytest.mark.parametrize("u_r", [0.0, 1.5, -0.5])
 @pytest.mark.parametrize("thrust", [4.0, 0.3, -2.0])
 def test_an_open_water_propeller_is_inverted_exactly_at_its_advance_speed(u_r, thrust):
     """K_T(J) = 0.4 - 0.3 J, D = 0.15 m: the allocated shaft speed makes exactly the demanded thrust."""
-    prop = Propeller.open_water("p", diameter=0.15, K_T=(0.4, -0.3), K_Q=(0.05, -0.04), wake_fraction=0.1,
+    prop = Propeller.open_water("prop", diameter=0.15, K_T=(0.4, -0.3), K_Q=(0.05, -0.04), wake_fraction=0.1,
                                 max_speed=300.0, time_constant=0.3)
     n = propeller_allocate(prop.pack(), 0, np.array([thrust, 0, 0, 0, 0, 0]), u_r)
     tau = np.zeros(6)
@@ -173,16 +190,16 @@ def _toml(text):
 
 
 @pytest.mark.parametrize("tables, field", [
-    ({"r": {"kind": "wing"}}, "actuators.r"),
-    ({"r": {"forces": {"N": 1.0}}}, "actuators.r.kind"),
-    ({"r": {"kind": "fin", "forces": {"N": 1.0}, "max_angle": 0.2, "max_rate": 1, "time_constant": 0.1,
-            "lag": 1}}, "actuators.r"),
-    ({"t": {"kind": "thruster", "direction": [0, 0, 0], "position": [0, 0, 0], "min_thrust": -1, "max_thrust": 1,
-            "time_constant": 0.1}}, "actuators.t.direction"),
-    ({"t": {"kind": "thruster", "direction": [0, 1, 0], "position": [0, 0, 0], "min_thrust": 2, "max_thrust": 1,
-            "time_constant": 0.1}}, "actuators.t.min_thrust"),
-    ({"t": 3}, "actuators.t"),
-    ({f"t{i}": {} for i in range(9)}, "actuators"),
+    ({"rud": {"kind": "wing"}}, "actuators.rud"),
+    ({"rud": {"forces": {"N": 1.0}}}, "actuators.rud.kind"),
+    ({"rud": {"kind": "fin", "forces": {"N": 1.0}, "max_angle": 0.2, "max_rate": 1, "time_constant": 0.1,
+            "lag": 1}}, "actuators.rud"),
+    ({"tun": {"kind": "thruster", "direction": [0, 0, 0], "position": [0, 0, 0], "min_thrust": -1, "max_thrust": 1,
+            "time_constant": 0.1}}, "actuators.tun.direction"),
+    ({"tun": {"kind": "thruster", "direction": [0, 1, 0], "position": [0, 0, 0], "min_thrust": 2, "max_thrust": 1,
+            "time_constant": 0.1}}, "actuators.tun.min_thrust"),
+    ({"tun": 3}, "actuators.tun"),
+    ({f"tun{i}": {} for i in range(9)}, "actuators"),
 ])
 def test_bad_actuator_tables_are_named(tables, field):
     with pytest.raises((ConfigError, TypeError)) as info:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 import math
+import re
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -122,9 +123,22 @@ def positive(value, field_name: str) -> float:
     return as_float(value, field_name, positive=True, max_abs=1e9)
 
 
+#: Names an actuator may not take: they are columns of a 6-DOF run's ``timeseries.csv`` already.
+RESERVED_NAMES = frozenset(("t", "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
+                            *(f"tau_{row}" for row in ROWS)))
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,63}")
+
+
 def check_name(name) -> None:
+    """An actuator's name: a letter, then up to 63 letters, digits or underscores, not a column's name."""
     if not isinstance(name, str) or not name:
         raise ConfigTypeError(f"an actuator's name must be a non-empty string, got {name!r}", field="actuators")
+    if _NAME.fullmatch(name) is None:
+        raise ConfigError(f"actuator name {name!r}: use a letter, then letters, digits or underscores (bow_thruster), "
+                          "at most 64 characters", field=f"actuators.{name}")
+    if name in RESERVED_NAMES or name.endswith(("_command", "_demand")):
+        raise ConfigError(f"actuator name {name!r} is taken by a column of the run's data; choose another",
+                          field=f"actuators.{name}")
 
 
 @dataclass(frozen=True)

@@ -59,7 +59,7 @@ def thruster_allocate(p, o, demand, u_r):
 class Thruster:
     """A fixed thruster: unit ``direction`` and ``position`` [m] in body axes, thrust limits [N], lag [s].
 
-    ``direction`` is normalised (it must not be zero); ``min_thrust < max_thrust``, with 0 in between.
+    ``direction`` is normalised unless it is a unit vector already (it must not be zero); ``min_thrust < max_thrust``, with 0 in between.
     """
 
     kind: ClassVar[str] = "thruster"
@@ -82,7 +82,9 @@ class Thruster:
         norm = float(np.linalg.norm(d))
         if not norm > 1e-9 or norm > 1e9:
             raise ConfigError(f"{f}.direction must be a non-zero vector, got {list(d)}", field=f"{f}.direction")
-        object.__setattr__(self, "direction", tuple((d / norm).tolist()))
+        if abs(norm - 1.0) > 1e-12:  # a unit vector is kept as given, so that a file reads back equal
+            d = d / norm
+        object.__setattr__(self, "direction", tuple(d.tolist()))
         r = as_vector(self.position, f"{f}.position", 3)
         if max(abs(x) for x in r) > 1e3:
             raise ConfigError(f"{f}.position must lie within 1000 m of the origin, got {list(r)}",

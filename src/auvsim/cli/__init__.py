@@ -148,7 +148,10 @@ def _signals_as_interrupt():
         seen.set()
         raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
-    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
+    # an inherited SIG_IGN (a background job of a script) stays ignored, as it was before
+    signals = [signal.SIGTERM] + ([signal.SIGINT] if signal.getsignal(signal.SIGINT) is signal.default_int_handler
+                                  else [])
+    previous = {sig: signal.signal(sig, interrupt) for sig in signals}
     try:
         yield seen
     finally:

@@ -137,7 +137,10 @@ class Scenario6:
         if not isinstance(self.actuation, str) or self.actuation not in ACTUATIONS6:
             raise ConfigError(f"actuation must be one of {', '.join(ACTUATIONS6)}, got {self.actuation!r}",
                               field="actuation")
-        object.__setattr__(self, "ballast", as_float(self.ballast, "ballast", max_abs=self.vehicle.W))
+        object.__setattr__(self, "ballast", as_float(self.ballast, "ballast", max_abs=1e9))
+        if self.ballast != 0.0 and not self.ballast > -self.vehicle.W:
+            raise ConfigError(f"ballast = {self.ballast:g} N would leave {self.vehicle.name} no weight "
+                              f"(W = {self.vehicle.W:g} N); it must be more than -W", field="ballast")
         if self.actuation == "vehicle" and not self.vehicle.actuators:
             raise ConfigError(f"actuation = \"vehicle\", but {self.vehicle.name} declares no actuators "
                               "([actuators.<name>] tables in its file)", field="actuation")

@@ -168,6 +168,12 @@ def _positive(value: Any, name: str, maximum: int | None = None, why: str = "") 
 
 
 # -- the driver -------------------------------------------------------------------------------------
+def _stop_if(interrupted: threading.Event | None) -> None:
+    """Raise KeyboardInterrupt when the command was interrupted (in case a library dropped the exception)."""
+    if interrupted is not None and interrupted.is_set():
+        raise KeyboardInterrupt
+
+
 def run_sweep(
     study: Study,
     out: str | Path,
@@ -252,11 +258,11 @@ def run_sweep(
                         failed += 1
                         first_failure = first_failure or (f"samples {chunk[0]}-{chunk[-1]}: "
                                                           f"{type(rows).__name__}: {rows}")
+                        _stop_if(interrupted)
                         continue
                     commit_part(directory, rows, fingerprint=fingerprint)
                     saved += len(rows)
-                    if interrupted is not None and interrupted.is_set():  # an interrupt some library dropped
-                        raise KeyboardInterrupt
+                    _stop_if(interrupted)
                     if progress is not None:
                         progress(saved, study.samples)
             except _ClusterGone as exc:
