@@ -59,7 +59,8 @@ def thruster_allocate(p, o, demand, u_r):
 class Thruster:
     """A fixed thruster: unit ``direction`` and ``position`` [m] in body axes, thrust limits [N], lag [s].
 
-    ``direction`` is normalised unless it is a unit vector already (it must not be zero); ``min_thrust < max_thrust``, with 0 in between.
+    ``direction`` is normalised unless it is a unit vector already (it must not be zero);
+    ``min_thrust < max_thrust``, with 0 in between.
     """
 
     kind: ClassVar[str] = "thruster"

@@ -43,8 +43,8 @@ from auvsim.simulation.six_dof import PATHS6, LinearFeedback6, Run6, commands_at
 from auvsim.vehicles.body6 import Vehicle6, load_vehicle6, vehicle_to_toml6
 from auvsim.vehicles.model6 import STATE6_NAMES, _terms, hydrodynamic_forces, model6
 
-__all__ = ["Scenario6", "Autopilot6", "AUTOPILOT_GAINS", "ACTUATIONS6", "start_commands", "load_scenario6", "scenario6_presets", "is_scenario6",
-           "scenario6_to_toml"]
+__all__ = ["Scenario6", "Autopilot6", "AUTOPILOT_GAINS", "ACTUATIONS6", "start_commands", "load_scenario6",
+           "scenario6_presets", "is_scenario6", "scenario6_to_toml"]
 
 #: Feedback gains of the autopilot: surge [N s/m], heading [N m/rad, N m s/rad], depth [N/m, N s/m], pitch
 #: hold [N m/rad, N m s/rad].  The pitch hold must beat the Munk moment of REMUS 100 at cruise, about
@@ -158,7 +158,11 @@ class Scenario6:
         return dataclasses.replace(self, **changes)
 
     def trimmed_vehicle(self) -> Vehicle6:
-        """The vehicle with its ballast: weight ``W + ballast`` and mass ``m (1 + ballast / W)``, at r_g."""
+        """The vehicle with its ballast: weight ``W + ballast`` and mass ``m (1 + ballast / W)``.
+
+        The ballast sits at the centre of gravity, so r_g stays; the inertia is left as it is (a few
+        newtons of ballast change it by less than the data's precision).
+        """
         if self.ballast == 0.0:
             return self.vehicle
         v = self.vehicle
@@ -287,7 +291,8 @@ def scenario6_to_toml(s: Scenario6) -> str:
     """``s`` as a 6-DOF scenario file, its vehicle inline, that :func:`load_scenario6` reads back equal."""
     lines = ["dof = 6", f"name = {json.dumps(s.name)}", f"description = {json.dumps(s.description)}",
              f"duration = {s.duration!r}", f"dt = {s.dt!r}", f"record_every = {s.record_every}",
-             f"path = {json.dumps(s.path)}", f"actuation = {json.dumps(s.actuation)}", f"ballast = {s.ballast!r}", "", "[x0]", *(f"{k} = {x!r}" for k, x in zip(STATE6_NAMES, s.x0)),
+             f"path = {json.dumps(s.path)}", f"actuation = {json.dumps(s.actuation)}", f"ballast = {s.ballast!r}",
+             "", "[x0]", *(f"{k} = {x!r}" for k, x in zip(STATE6_NAMES, s.x0)),
              "", "[current]", f"velocity = [{', '.join(repr(x) for x in s.current)}]"]
     if s.autopilot is not None:
         a = s.autopilot

@@ -30,7 +30,8 @@ from auvsim.simulation.integrate6 import (ACTUATOR_KINDS6, MAX_ACTUATORS6, N_STA
 from auvsim.vehicles.kernels6 import WORK6, pack_model6
 from auvsim.vehicles.model6 import MAX_PITCH, STATE6_NAMES, Model6
 
-__all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "commands_at", "ENVELOPE6", "MAX_STEPS6", "MAX_RECORDS6",
+__all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "commands_at", "ENVELOPE6", "MAX_STEPS6",
+           "MAX_RECORDS6",
            "MAX_BATCH_RECORDS6", "PATHS6"]
 
 #: Largest |state| per component before a run is stopped as diverged (the 4-DOF limits, and the same
@@ -220,7 +221,8 @@ def _run(engine, args, path: str) -> Run6:
     out = records[:rows]
     return Run6(t=out[:, 0], x=out[:, 1:13], tau=out[:, 13:19], tau_demand=out[:, 19:25], success=status == 0,
                 status=int(status), message=message, path=path, actuators=names,
-                actuator_states=out[:, 25:25 + na] if na else None, commands=out[:, 25 + na:25 + 2 * na] if na else None)
+                actuator_states=out[:, 25:25 + na] if na else None,
+                commands=out[:, 25 + na:25 + 2 * na] if na else None)
 
 
 def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearFeedback6 | None = None,
