@@ -437,15 +437,32 @@ def test_progress_shows_done_rate_and_eta_of_this_run():
     assert bar.format(0.2, 0.0).endswith("? samples/s, ETA ?")
 
 
-def test_an_interrupt_flag_stops_the_sweep_after_the_chunk_in_hand(tmp_path):
-    """The command's signal handler also sets a flag; a sweep that sees it stops as interrupted, even
-    when the KeyboardInterrupt itself was swallowed by a library, and keeps what it committed."""
-    import threading
+def test_an_interrupt_is_deferred_only_inside_the_block_and_a_second_signal_raises_at_once():
+    from auvsim.core.interrupts import Interrupt, Terminated
+
+    outside = Interrupt()
+    with pytest.raises(KeyboardInterrupt):
+        outside.record(signal.SIGINT)
+    deferred = Interrupt()
+    with deferred.deferring():
+        deferred.record(signal.SIGTERM)  # recorded, not raised
+        assert deferred.is_set()
+        with pytest.raises(Terminated):
+            deferred.record(signal.SIGINT)  # the user insists
+    with pytest.raises(Terminated):  # the first signal decides what is raised
+        deferred.check()
+    Interrupt().check()  # nothing recorded: nothing raised
+
+
+def test_a_sweep_on_a_cluster_stops_at_its_next_poll_once_a_signal_is_recorded(tmp_path):
+    """The signal arrived while deferred: the sweep raises from its own loop, not inside Dask's waits."""
+    from auvsim.core.interrupts import Interrupt
 
     study, _ = load_study("paper-circle-2d", settings=["duration=1"], vary=["m=uniform:-10%:10%"], samples=6,
                           seed=3)
-    flag = threading.Event()
-    flag.set()
+    interrupt = Interrupt()
+    with interrupt.deferring():
+        interrupt.record(signal.SIGINT)
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(study, tmp_path / "s", workers=1, chunk_size=2, figures=False, interrupted=flag)
-    assert completed_samples(tmp_path / "s") == {0, 1}
+        run_sweep(study, tmp_path / "s", workers=2, chunk_size=2, figures=False, interrupt=interrupt)
+    assert completed_samples(tmp_path / "s") == set()

@@ -93,11 +93,8 @@ def test_lost_worker_is_retried(cluster, tmp_path):
 
 
 
-@pytest.mark.parametrize("sig, group", [
-    pytest.param(signal.SIGINT, True, marks=pytest.mark.xfail(
-        strict=False, reason="open bug: under load the interrupt is sometimes lost while the main thread waits in "
-                             "distributed's sync() (2 of 3 runs on 2026-12-23); the command then does not exit")),
-    (signal.SIGTERM, False)], ids=["ctrl-c-to-the-group", "sigterm-to-the-command"])
+@pytest.mark.parametrize("sig, group", [(signal.SIGINT, True), (signal.SIGTERM, False)],
+                         ids=["ctrl-c-to-the-group", "sigterm-to-the-command"])
 def test_ctrl_c_on_a_local_cluster_keeps_the_chunks_and_exits_130(sig, group, tmp_path):
     """SIGINT to the whole process group, as a terminal sends it, or SIGTERM to the command alone, as a
     service manager or `kill PID` sends it: one line, exit 130, parts kept, no worker process left."""

@@ -30,6 +30,8 @@ import traceback
 import warnings
 from contextlib import contextmanager
 
+from auvsim.core.interrupts import Interrupt, Terminated
+
 __all__ = ["main", "COMMANDS", "user_errors", "Terminated", "EXIT_OK", "EXIT_WARN", "EXIT_USAGE",
            "EXIT_DIVERGED", "EXIT_FIGURES", "EXIT_BUG", "EXIT_INTERRUPTED"]
 
@@ -124,39 +126,29 @@ def _check_out(out: str | None) -> None:
 _FLOAT_WARNINGS = r"(overflow|invalid value|divide by zero|underflow) encountered"
 
 
-class Terminated(KeyboardInterrupt):
-    """Raised in the main thread when the process receives SIGTERM.
-
-    A :class:`KeyboardInterrupt`, so that every ``except KeyboardInterrupt``
-    path (leave nothing half-written, tell how to resume) serves SIGTERM too.
-    """
-
-
 @contextmanager
 def _signals_as_interrupt():
-    """SIGINT as :class:`KeyboardInterrupt` and SIGTERM as :class:`Terminated` in the block (main thread only).
+    """SIGINT and SIGTERM recorded in an :class:`~auvsim.core.interrupts.Interrupt` in the block (main thread only).
 
-    Yields a :class:`threading.Event` that is set when either signal arrived: a long loop checks it
-    as well, so that an interrupt that library code caught and dropped still stops the command.
+    Outside the blocks that defer it, a signal raises :class:`KeyboardInterrupt` (:class:`Terminated`
+    for SIGTERM) at once.  An inherited SIG_IGN for SIGINT (a background job of a script) stays.
     """
-    seen = threading.Event()
+    interrupt = Interrupt()
     if threading.current_thread() is not threading.main_thread():
-        yield seen
+        yield interrupt
         return
 
-    def interrupt(signum, frame):
-        seen.set()
-        raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+    def handler(signum, frame):
+        interrupt.record(signum)
 
-    # an inherited SIG_IGN (a background job of a script) stays ignored, as it was before
     signals = [signal.SIGTERM] + ([signal.SIGINT] if signal.getsignal(signal.SIGINT) is signal.default_int_handler
                                   else [])
-    previous = {sig: signal.signal(sig, interrupt) for sig in signals}
+    previous = {sig: signal.signal(sig, handler) for sig in signals}
     try:
-        yield seen
+        yield interrupt
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 def _report_bug(exc: BaseException, argv: list[str]) -> None:
@@ -180,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with _signals_as_interrupt() as interrupted, warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=_FLOAT_WARNINGS, category=RuntimeWarning)
-            args._interrupted = interrupted
+            args._interrupt = interrupted
             return int(args._run(args) or 0)
     except KeyboardInterrupt as exc:
         how = " by SIGTERM" if isinstance(exc, Terminated) else ""

@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
             outcome = run_sweep(study, out, workers=args.workers, scheduler=args.scheduler,
                                 chunk_size=chunk_size, fresh=args.fresh, figures=args.figures,
                                 progress=bar.update, warn=_warn,
-                                interrupted=getattr(args, "_interrupted", None))
+                                interrupt=getattr(args, "_interrupt", None))
     except ConfigError as exc:
         raise in_flags(exc, flags) from None
     except KeyboardInterrupt:

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import threading
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import nullcontext
@@ -34,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from auvsim.core.errors import ConfigError
+from auvsim.core.interrupts import Interrupt
 from auvsim.sweep.engine import (
     CONNECT_TIMEOUT,
     MAX_WORKERS_PER_CPU,
@@ -168,12 +168,6 @@ def _positive(value: Any, name: str, maximum: int | None = None, why: str = "") 
 
 
 # -- the driver -------------------------------------------------------------------------------------
-def _stop_if(interrupted: threading.Event | None) -> None:
-    """Raise KeyboardInterrupt when the command was interrupted (in case a library dropped the exception)."""
-    if interrupted is not None and interrupted.is_set():
-        raise KeyboardInterrupt
-
-
 def run_sweep(
     study: Study,
     out: str | Path,
@@ -187,7 +181,7 @@ def run_sweep(
     timeout: float = CONNECT_TIMEOUT,
     worker_timeout: float | None = None,
     warn: Callable[[str], None] | None = None,
-    interrupted: threading.Event | None = None,
+    interrupt: Interrupt | None = None,
 ) -> SweepOutcome:
     """Run (or finish) ``study`` into the directory ``out``.
 
@@ -209,9 +203,10 @@ def run_sweep(
     progress : callable, optional
         Called as ``progress(done, total)`` with the number of samples saved, once
         before the work starts and after every committed chunk.
-    interrupted : threading.Event, optional
-        Checked after every committed chunk: once set, the sweep stops as if interrupted (the
-        command's signal handler sets it, in case a library swallowed the KeyboardInterrupt).
+    interrupt : Interrupt, optional
+        The command's record of its signals (:mod:`auvsim.core.interrupts`).  On a cluster the
+        signals are deferred while chunks are awaited and committed, and the sweep stops at the
+        next poll, so that the KeyboardInterrupt is never raised inside Dask's own waits.
     warn : callable, optional
         Called with one line for each part file set aside (unreadable, or of
         another study) before the work starts; by default a :class:`SweepWarning`.
@@ -253,16 +248,14 @@ def run_sweep(
             chunks = missing_chunks(scan.runs if scan is not None else (), study.samples, size)
             fingerprint = study.fingerprint()
             try:
-                for chunk, rows in engine.map(run_samples, study.identity(), chunks):
+                for chunk, rows in engine.map(run_samples, study.identity(), chunks, interrupt=interrupt):
                     if isinstance(rows, BaseException):
                         failed += 1
                         first_failure = first_failure or (f"samples {chunk[0]}-{chunk[-1]}: "
                                                           f"{type(rows).__name__}: {rows}")
-                        _stop_if(interrupted)
                         continue
                     commit_part(directory, rows, fingerprint=fingerprint)
                     saved += len(rows)
-                    _stop_if(interrupted)
                     if progress is not None:
                         progress(saved, study.samples)
             except _ClusterGone as exc:
