@@ -5,8 +5,9 @@ are the solution of the box-constrained least-squares problem
 
     minimise  sum_i w_i ((B u)_i - d_i)^2 + eps |u|^2   subject to  min_thrust <= u <= max_thrust,
 
-with ``d`` the demand and ``w_i`` 1 on the rows the thrusters serve, 0 on rows that a fin or a
-propeller serves (those are allocated by exact inversion) and on rows no thruster touches.  Inside
+with ``d`` the demand and ``w_i`` 1 on the rows the thrusters touch, 0 on the others.  (Fins
+and propellers are allocated by exact inversion, each on a row of its own, which no thruster may
+touch.)  Inside
 the limits the thrusters make the demand exactly (up to ``eps``), and a redundant set shares it in
 the least-norm way; outside, they make the nearest feasible force, which the run records beside the
 demand, so that saturation shows.
@@ -111,13 +112,13 @@ def allocate_thrusters(pa, ia, demand, c, res, kind):
 
 
 def allocation_block(actuators) -> np.ndarray:
-    """The allocation block of ``actuators``: rows the thrusters touch that no other actuator serves."""
+    """The allocation block of ``actuators``: weight 1 on the rows the thrusters touch.
+
+    (A thruster may not touch a row a fin or a propeller serves: :mod:`auvsim.simulation.six_dof`
+    refuses that set, since the fin would be allocated the row's whole demand.)
+    """
     thrusters = [a for a in actuators if isinstance(a, Thruster)]
-    served = {a.served_row for a in actuators if not isinstance(a, Thruster)}
-    touched = np.zeros(6, dtype=bool)
-    for a in thrusters:
-        touched |= np.abs(a.column) > 0.0
-    weight = np.array([1.0 if touched[i] and i not in served else 0.0 for i in range(6)])
     B = np.column_stack([a.column for a in thrusters])
+    weight = (np.abs(B).max(axis=1) > 0.0).astype(float)
     P = np.linalg.pinv(weight[:, None] * B, rcond=1e-12) * weight[None, :]
     return np.concatenate([weight, [REGULARISATION], P.ravel()])

@@ -141,8 +141,27 @@ def check_name(name) -> None:
                           field=f"actuators.{name}")
 
 
+class _SymmetricLimit:
+    """The range ``[-limit, limit]`` of an actuator's state (a fin's angle, a shaft speed), and its tests."""
+
+    limit: float  # a property of each kind
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """The state's range."""
+        return -self.limit, self.limit
+
+    def beyond(self, value: np.ndarray) -> np.ndarray:
+        """Where ``value`` (states or commands) lies beyond ``+-limit``."""
+        return np.abs(value) > self.limit
+
+    def saturated(self, command: np.ndarray) -> np.ndarray:
+        """Where the allocated ``command`` asks for more than the limit allows."""
+        return self.beyond(command)
+
+
 @dataclass(frozen=True)
-class Fin:
+class Fin(_SymmetricLimit):
     """A control surface: ``forces`` maps rows (X .. N) to coefficients [N/((m/s)^2 rad), N m/((m/s)^2 rad)].
 
     ``max_angle`` [rad], ``max_rate`` [rad/s] and ``time_constant`` [s] are positive.
@@ -190,19 +209,6 @@ class Fin:
     def served_row(self) -> int:
         return self.primary
 
-    def beyond(self, value: np.ndarray) -> np.ndarray:
-        """Where ``value`` (angles or their commands) lies beyond ``+-max_angle``."""
-        return np.abs(value) > self.max_angle
-
-    @property
-    def bounds(self) -> tuple[float, float]:
-        """The state's range."""
-        return -self.max_angle, self.max_angle
-
-    def saturated(self, command: np.ndarray) -> np.ndarray:
-        """Where the allocated ``command`` asks for more than the limit allows."""
-        return self.beyond(command)
-
     @classmethod
     def from_lift(cls, name: str, *, plane: str, area: float, lift_slope: float, position, max_angle: float,
                   max_rate: float, time_constant: float, rho: float = 1025.0) -> Fin:
@@ -230,7 +236,7 @@ class Fin:
 
 
 @dataclass(frozen=True)
-class Propeller:
+class Propeller(_SymmetricLimit):
     """A propeller on the x axis with shaft speed ``n`` [rad/s] and relative surge speed ``u_r`` [m/s].
 
     Thrust ``k_T n|n| + k_Tu u_r |n|`` and torque about x ``k_Q n|n| + k_Qu u_r |n|``: the ``n|n|``
@@ -287,19 +293,6 @@ class Propeller:
         return self.max_speed
 
     served_row: ClassVar[int] = 0  # X
-
-    def beyond(self, value: np.ndarray) -> np.ndarray:
-        """Where ``value`` (shaft speeds or their commands) lies beyond ``+-max_speed``."""
-        return np.abs(value) > self.max_speed
-
-    @property
-    def bounds(self) -> tuple[float, float]:
-        """The state's range."""
-        return -self.max_speed, self.max_speed
-
-    def saturated(self, command: np.ndarray) -> np.ndarray:
-        """Where the allocated ``command`` asks for more than the limit allows."""
-        return self.beyond(command)
 
     def pack(self) -> np.ndarray:
         return np.array([self.time_constant, self.max_speed, self.k_T, self.k_Q, self.k_Tu, self.k_Qu])

@@ -155,7 +155,7 @@ def _pack_actuators(actuators) -> tuple[np.ndarray, np.ndarray, tuple]:
             raise ConfigError(f"actuators {', '.join(shared)} all serve {'XYZKMN'[row]}: a fin or a propeller is "
                               "allocated a row of its own (thrusters share rows by least squares)", field="actuators")
     for a in actuators:
-        touched = [ROW for ROW in set(rows) if isinstance(a, Thruster) and a.column[ROW] != 0.0]
+        touched = [i for i in set(rows) if isinstance(a, Thruster) and a.column[i] != 0.0]
         if touched:  # the fin or propeller is allocated the whole demand there: the thruster would add to it
             raise ConfigError(f"thruster {a.name} acts on {', '.join('XYZKMN'[i] for i in sorted(touched))}, which "
                               f"a fin or propeller serves; allocating both to one row is not built yet",
