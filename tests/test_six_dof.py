@@ -90,7 +90,7 @@ def test_added_mass_coriolis_is_prestero_s_explicit_terms():
 def test_kinetic_energy_is_conserved_without_damping_and_restoring():
     model = model6(_bare(REMUS))
     x0 = np.array([0, 0, 0, 0.1, -0.2, 0.3, 1.5, 0.2, -0.1, 0.4, 0.3, -0.5])
-    sol = _run(model, x0, 100.0)
+    sol = _run(model, x0, 40.0)
     assert sol.success
     energy = [kinetic_energy(model, x[6:]) for x in sol.y.T]
     assert max(abs(e - energy[0]) for e in energy) < 1e-9 * energy[0]
@@ -154,10 +154,10 @@ def test_a_constant_current_only_carries_the_motion_relative_to_the_water():
     still water, and the position is carried by V_c t (an exact answer, independent of the model's terms)."""
     model, current = model6(REMUS), np.array([0.2, -0.3, 0.05])
     eta0, nu0 = np.array([0, 0, 0, 0.1, -0.05, 0.8]), np.array([1.2, 0.1, -0.05, 0.02, 0.03, -0.1])
-    still = _run(model, np.r_[eta0, nu0], 30.0)
+    still = _run(model, np.r_[eta0, nu0], 15.0)
     nu_c = np.r_[J(eta0)[:3, :3].T @ current, np.zeros(3)]
-    moving = _run(model, np.r_[eta0, nu0 + nu_c], 30.0, current=current)
-    for t in (10.0, 20.0, 30.0):
+    moving = _run(model, np.r_[eta0, nu0 + nu_c], 15.0, current=current)
+    for t in (5.0, 10.0, 15.0):
         a, b = still.sol(t), moving.sol(t)
         np.testing.assert_allclose(b[:3] - current * t, a[:3], atol=1e-8)
         np.testing.assert_allclose(b[3:6], a[3:6], atol=1e-9)

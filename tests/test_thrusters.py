@@ -90,6 +90,21 @@ def test_allocation_is_the_bounded_least_squares_solution_inside_and_outside_the
     np.testing.assert_allclose(force, expected, atol=1e-6 * (1 + np.abs(expected).max()))
 
 
+def test_nearly_parallel_thrusters_near_a_limit_get_the_exact_bounded_least_squares_split():
+    """Three thrusters within 0.02 rad of each other, one of them small: coordinate descent alone stalls
+    far from the optimum here; the active-set finish reaches it."""
+    a = 0.02
+    thrusters = (_thruster("a", (1, 0, 0), (0, 0, 0), lo=-10, hi=10),
+                 _thruster("b", (math.cos(a), math.sin(a), 0), (0, 0, 0), lo=-100, hi=100),
+                 _thruster("c", (math.cos(a), -math.sin(a), 0), (0, 0, 0), lo=-100, hi=100))
+    demand = [150.0, 1.0, 0, 0, 0, 0]
+    c, force = _allocate(thrusters, demand)
+    u, expected = _reference(thrusters, demand)
+    np.testing.assert_allclose(c, u, atol=1e-5)
+    np.testing.assert_allclose(force, expected, atol=1e-8)
+    assert c[0] == 10.0  # the small one at its limit
+
+
 def test_beyond_the_limits_the_thrusters_stop_at_them_and_the_run_records_the_shortfall():
     c, force = _allocate(SET4, [200.0, 0, 0, 0, 0, 0])
     np.testing.assert_allclose(c[:2], [40.0, 40.0], rtol=1e-12)
@@ -116,14 +131,48 @@ def test_a_thruster_run_is_the_same_on_both_engines_and_holds_a_sway_offset():
         np.testing.assert_allclose(r.commands[k], _allocate(SET4, r.tau_demand[k])[0], atol=1e-12)
 
 
-def test_tunnel_thrusters_serve_sway_and_yaw_beside_a_propeller_and_may_not_share_a_fin_s_row():
-    """A propeller on X with bow and stern tunnel thrusters on Y and N; a rudder on N with them is refused
-    (the rudder is allocated the whole N demand, and the thrusters' N would come on top)."""
+def _steady_force(actuators, demand, u=1.5, commands="allocated"):
+    """Commands for ``demand`` at surge speed u, and the force once every actuator has settled at them."""
+    from auvsim.simulation.integrate6 import _evaluate
+
+    pa, ia, _ = _pack_actuators(tuple(actuators), commands)
+    q = np.zeros(102)
+    q[:6] = demand  # a law of only feed-forward: the demand itself
+    X = np.zeros(20)
+    X[6] = u
+    tau, c = np.zeros(6), np.zeros(8)
+    _evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12))
+    n = len(actuators)
+    X[12:12 + n] = [np.clip(c[j], *a.bounds) for j, a in enumerate(actuators)]
+    _evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12))
+    return c[:n].copy(), tau.copy()
+
+
+def test_thrusters_make_what_a_rudder_leaves_its_side_force_and_its_shortfall():
+    """Rudder on N with bow and stern tunnel thrusters on Y and N: settled, the force is the demand on both
+    rows. The rudder takes N; the thrusters take Y less the rudder's side force; and when the rudder
+    saturates they make up the rest of N."""
+    rudder = load_vehicle6("remus100").actuators[1]
+    tunnels = SET4[2:]
+    c, tau = _steady_force((rudder, *tunnels), [0, 5.0, 0, 0, 0, 2.0])
+    np.testing.assert_allclose(tau[[1, 5]], [5.0, 2.0], atol=1e-9)
+    assert c[0] == pytest.approx(2.0 / (-6.15 * 2.25))  # the rudder alone makes N
+    c, tau = _steady_force((rudder, *tunnels), [0, 0.0, 0, 0, 0, -8.0])  # the rudder saturates at -3.6 N m
+    np.testing.assert_allclose(tau[[1, 5]], [0.0, -8.0], atol=1e-9)
+    assert abs(c[0]) > rudder.max_angle
+
+
+def test_a_law_may_command_the_actuators_directly():
+    """commands = "direct": output j is actuator j's command; no allocation."""
     propeller, rudder = load_vehicle6("remus100").actuators[:2]
-    pa, ia, _ = _pack_actuators((propeller, *SET4[2:]))
-    assert list(pa[ia[-1]:ia[-1] + 6]) == [0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
-    with pytest.raises(ConfigError, match="thruster bow acts on N"):
-        _pack_actuators((rudder, *SET4[2:]))
+    c, tau = _steady_force((propeller, rudder), [150.0, 0.1, 0, 0, 0, 0], commands="direct")
+    np.testing.assert_allclose(c, [150.0, 0.1])
+    assert tau[0] == pytest.approx(propeller.k_T * 150.0**2) and tau[5] == pytest.approx(-6.15 * 2.25 * 0.1)
+    with pytest.raises(ConfigError) as info:
+        _pack_actuators((propeller,), "manual")
+    assert info.value.field == "commands"
+    with pytest.raises(ConfigError):
+        _pack_actuators(tuple(_thruster(f"t{i}", (0, 1, 0), (i, 0, 0)) for i in range(7)), "direct")
 
 
 @pytest.mark.parametrize("name", ["bow thruster", "a.b", "u", "tau_X", "fin_command", "", "9th"])

@@ -9,7 +9,8 @@ both engines:
   body, from its state and the relative surge speed ``u_r``;
 - ``<kind>_allocate(p, o, demand, u_r)``: the command that makes a demanded force: a propeller
   inverts its thrust for X, a fin its force on its primary row (the rudder's N, the stern planes'
-  M) at the current speed.
+  M) at the current speed;
+- ``<kind>_steady(p, o, command)``: the state it settles at under a command (within its limits).
 
 ``p[o:]`` is the actuator's parameter block (:meth:`pack`).  :data:`BODY_ACTUATORS` is the registry.
 A fin is a first-order lag with an angle limit and a rate limit; its force is a coefficient per row
@@ -105,6 +106,18 @@ def propeller_allocate(p, o, demand, u_r):
 
 
 @kernel
+def fin_steady(p, o, command):
+    """The angle [rad] the fin settles at under ``command``: the command within ``+-max_angle``."""
+    return clip_symmetric(command, p[o + _F_MAX])
+
+
+@kernel
+def propeller_steady(p, o, command):
+    """The shaft speed [rad/s] the propeller settles at under ``command``: within ``+-max_speed``."""
+    return clip_symmetric(command, p[o + _P_MAX])
+
+
+@kernel
 def propeller_rate(p, o, n, command):
     """``n_dot`` [rad/s^2]: toward the command clipped to ``+-max_speed``, lag ``time_constant``."""
     return (clip_symmetric(command, p[o + _P_MAX]) - n) / p[o + _P_T]
@@ -177,6 +190,7 @@ class Fin(_SymmetricLimit):
     rate_kernel: ClassVar = staticmethod(fin_rate)
     forces_kernel: ClassVar = staticmethod(fin_forces)
     allocate_kernel: ClassVar = staticmethod(fin_allocate)
+    steady_kernel: ClassVar = staticmethod(fin_steady)
 
     def __post_init__(self):
         check_name(self.name)
@@ -257,6 +271,7 @@ class Propeller(_SymmetricLimit):
     rate_kernel: ClassVar = staticmethod(propeller_rate)
     forces_kernel: ClassVar = staticmethod(propeller_forces)
     allocate_kernel: ClassVar = staticmethod(propeller_allocate)
+    steady_kernel: ClassVar = staticmethod(propeller_steady)
 
     def __post_init__(self):
         check_name(self.name)

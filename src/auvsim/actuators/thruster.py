@@ -23,7 +23,7 @@ from auvsim.core.config import as_float, as_vector
 from auvsim.core.errors import ConfigError
 from auvsim.core.kernels import block_layout, kernel
 
-__all__ = ["Thruster", "THRUSTER", "thruster_rate", "thruster_forces", "thruster_allocate"]
+__all__ = ["Thruster", "THRUSTER", "thruster_rate", "thruster_forces", "thruster_allocate", "thruster_steady"]
 
 THRUSTER = block_layout(time_constant=1, min_thrust=1, max_thrust=1, column=6)
 _T, _LO, _HI, _COL = THRUSTER["time_constant"], THRUSTER["min_thrust"], THRUSTER["max_thrust"], THRUSTER["column"]
@@ -34,12 +34,17 @@ MAX_THRUST = 1e7
 @kernel
 def thruster_rate(p, o, thrust, command):
     """``thrust_dot`` [N/s]: toward the command clipped to ``[min_thrust, max_thrust]``, lag ``time_constant``."""
-    target = command
-    if target > p[o + _HI]:
-        target = p[o + _HI]
-    if target < p[o + _LO]:
-        target = p[o + _LO]
-    return (target - thrust) / p[o + _T]
+    return (thruster_steady(p, o, command) - thrust) / p[o + _T]
+
+
+@kernel
+def thruster_steady(p, o, command):
+    """The thrust [N] the thruster settles at under ``command``: within ``[min_thrust, max_thrust]``."""
+    if command > p[o + _HI]:
+        return p[o + _HI]
+    if command < p[o + _LO]:
+        return p[o + _LO]
+    return command
 
 
 @kernel
@@ -74,6 +79,7 @@ class Thruster:
     rate_kernel: ClassVar = staticmethod(thruster_rate)
     forces_kernel: ClassVar = staticmethod(thruster_forces)
     allocate_kernel: ClassVar = staticmethod(thruster_allocate)
+    steady_kernel: ClassVar = staticmethod(thruster_steady)
     served_row: ClassVar[None] = None  # allocated as a set, not to one row
 
     def __post_init__(self):

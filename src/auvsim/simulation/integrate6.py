@@ -7,8 +7,10 @@ law's parameter block is :data:`LAW6`.
 Without actuators the law's output is the force on the body.  With actuators
 (:data:`auvsim.actuators.BODY_ACTUATORS`, at most :data:`MAX_ACTUATORS6`) it is a demand: each fin
 and propeller turns it into its command (``<kind>_allocate``, exact inversion on the row it
-serves), the thrusters share the rest by least squares within their limits
-(:func:`auvsim.actuators.allocation.allocate_thrusters`), the actuators' states follow their
+serves), the thrusters share what they leave, the demand less the fins' and propellers' force once
+settled, by least squares within their limits
+(:func:`auvsim.actuators.allocation.allocate_thrusters`); or the law commands the actuators
+directly (its output ``j`` is actuator ``j``'s command); the actuators' states follow their
 commands, and the force on the body is what the actuators make from their states.  The state is
 then ``[x (12), actuator states]``; the dispatch to each kind's kernels is generated from the
 registry.  Every record keeps the demand beside the force achieved, so that saturation shows.
@@ -42,9 +44,11 @@ _rate, _SRC_RATE = dispatcher(tuple(cls.rate_kernel for cls in ACTUATOR_KINDS6),
                               default=0.0)
 _forces, _SRC_FORCES = dispatcher(tuple(cls.forces_kernel for cls in ACTUATOR_KINDS6), "p, o, s, u_r, tau",
                                   "forces_dispatch")
-_allocate, _rate, _forces = kernel(_allocate), kernel(_rate), kernel(_forces)
+_steady, _SRC_STEADY = dispatcher(tuple(cls.steady_kernel for cls in ACTUATOR_KINDS6), "p, o, c", "steady_dispatch",
+                                  default=0.0)
+_allocate, _rate, _forces, _steady = kernel(_allocate), kernel(_rate), kernel(_forces), kernel(_steady)
 #: The generated dispatch sources, for the compiled engine's cache stamp.
-ACTUATOR_DISPATCH_SOURCES6 = (_SRC_ALLOCATE, _SRC_RATE, _SRC_FORCES)
+ACTUATOR_DISPATCH_SOURCES6 = (_SRC_ALLOCATE, _SRC_RATE, _SRC_FORCES, _SRC_STEADY)
 
 
 def record_width(n_actuators: int) -> int:
@@ -74,7 +78,10 @@ def linear_feedback(q, t, x, tau, e):
 
 @kernel
 def _evaluate(q, pa, ia, Vc, t, X, tau, d, c, e):
-    """The law's demand at ``(t, X)`` into ``d``; with actuators their commands into ``c``; the force into ``tau``."""
+    """The law's demand at ``(t, X)`` into ``d``; with actuators their commands into ``c``; the force into ``tau``.
+
+    ``ia[2 + 2 n]`` is 1 when the law commands the actuators directly: ``c[j] = d[j]``.
+    """
     linear_feedback(q, t, X, d, e)
     na = ia[0]
     if na == 0:
@@ -84,10 +91,24 @@ def _evaluate(q, pa, ia, Vc, t, X, tau, d, c, e):
     # relative surge speed: u - (R^T V_c)[0], R's first column from the Euler angles
     cth = math.cos(X[4])
     u_r = X[6] - (math.cos(X[5]) * cth * Vc[0] + math.sin(X[5]) * cth * Vc[1] - math.sin(X[4]) * Vc[2])
-    for j in range(na):
-        c[j] = _allocate(ia[1 + 2 * j], pa, ia[2 + 2 * j], d, u_r)
-    if ia[1 + 2 * na] >= 0:
-        allocate_thrusters(pa, ia, d, c, e, _THRUSTER)
+    if ia[2 + 2 * na] == 1:
+        for j in range(na):
+            c[j] = d[j]
+    else:
+        for j in range(na):
+            c[j] = _allocate(ia[1 + 2 * j], pa, ia[2 + 2 * j], d, u_r)
+        if ia[1 + 2 * na] >= 0:
+            # the thrusters make what the fins and propellers will not: the demand less their force
+            # once settled at their commands
+            for i in range(6):
+                tau[i] = 0.0
+            for j in range(na):
+                kind = ia[1 + 2 * j]
+                if kind != _THRUSTER:
+                    _forces(kind, pa, ia[2 + 2 * j], _steady(kind, pa, ia[2 + 2 * j], c[j]), u_r, tau)
+            for i in range(6):
+                tau[i] = d[i] - tau[i]
+            allocate_thrusters(pa, ia, tau, c, e, _THRUSTER)
     for i in range(6):
         tau[i] = 0.0
     for j in range(na):
@@ -148,7 +169,7 @@ def integrate6(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits,
     """RK4 from ``x0`` for ``n_steps``; every ``record_every`` steps, and after the last, a record row.
 
     ``pa``/``ia`` are the actuators' float block and ``[n, kind_0, offset_0, ..., allocation offset
-    (-1 without thrusters)]``; ``x0`` holds the 12 body states and then the actuator states.  ``w``
+    (-1 without thrusters), 1 for direct commands else 0]``; ``x0`` holds the 12 body states and then the actuator states.  ``w``
     is scratch: 6 blocks of :data:`N_STATE6` for the state and the stages, 6 for tau, 6 for the
     demand, 12 for the law's errors, :data:`MAX_ACTUATORS6` for the commands, then the model's work
     slots (:data:`WORK_HEAD6` before them).

@@ -31,7 +31,7 @@ from auvsim.vehicles.kernels6 import WORK6, pack_model6
 from auvsim.vehicles.model6 import MAX_PITCH, STATE6_NAMES, Model6
 
 __all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "commands_at", "ENVELOPE6", "MAX_STEPS6",
-           "MAX_RECORDS6",
+           "MAX_RECORDS6", "COMMANDS6",
            "MAX_BATCH_RECORDS6", "PATHS6"]
 
 #: Largest |state| per component before a run is stopped as diverged (the 4-DOF limits, and the same
@@ -46,6 +46,9 @@ MAX_RECORDS6 = 2 * 10**6
 MAX_BATCH_RECORDS6 = 10**7
 #: The engines, by name.
 PATHS6 = ("compiled", "reference")
+#: What the law's output is with actuators: a force ``allocated`` to them, or their commands, ``direct``
+#: (output ``j`` is actuator ``j``'s command: an angle [rad], a shaft speed [rad/s], a thrust [N]).
+COMMANDS6 = ("allocated", "direct")
 _STATUS = {0: "the run reached its end", 1: "pitch beyond the Euler angles' limit of +-89 deg",
            2: "the state left the divergence envelope",
            3: "a stage of the RK4 step left the model's range (pitch beyond 89 deg) while the state had not: "
@@ -129,8 +132,10 @@ class Run6:
     commands: np.ndarray | None = None
 
 
-def _pack_actuators(actuators) -> tuple[np.ndarray, np.ndarray, tuple]:
-    """The float block, ``[n, kind_0, offset_0, ...]`` and the names of ``actuators``."""
+def _pack_actuators(actuators, commands: str = "allocated") -> tuple[np.ndarray, np.ndarray, tuple]:
+    """The float block, ``[n, kind_0, offset_0, ..., allocation offset, direct]`` and the names of ``actuators``."""
+    if commands not in COMMANDS6:
+        raise ConfigError(f"commands must be one of {', '.join(COMMANDS6)}, got {commands!r}", field="commands")
     if isinstance(actuators, (str, bytes)) or not isinstance(actuators, (tuple, list)):
         raise ConfigTypeError(f"actuators must be a tuple of Fin, Propeller and Thruster, got {type(actuators).__name__}",
                               field="actuators")
@@ -154,21 +159,20 @@ def _pack_actuators(actuators) -> tuple[np.ndarray, np.ndarray, tuple]:
             shared = [a.name for a in actuators if a.served_row == row]
             raise ConfigError(f"actuators {', '.join(shared)} all serve {'XYZKMN'[row]}: a fin or a propeller is "
                               "allocated a row of its own (thrusters share rows by least squares)", field="actuators")
-    for a in actuators:
-        touched = [i for i in set(rows) if isinstance(a, Thruster) and a.column[i] != 0.0]
-        if touched:  # the fin or propeller is allocated the whole demand there: the thruster would add to it
-            raise ConfigError(f"thruster {a.name} acts on {', '.join('XYZKMN'[i] for i in sorted(touched))}, which "
-                              f"a fin or propeller serves; allocating both to one row is not built yet",
-                              field="actuators")
     if any(isinstance(a, Thruster) for a in actuators):
         ints.append(at)
         blocks.append(allocation_block(actuators))
     else:
         ints.append(-1)
+    if commands == "direct" and len(actuators) > 6:
+        raise ConfigError(f"direct commands: the law has 6 outputs, for at most 6 actuators, got {len(actuators)}",
+                          field="commands")
+    ints.append(COMMANDS6.index(commands))
     return (np.concatenate(blocks) if blocks else np.zeros(1)), np.array(ints, dtype=np.int64), names
 
 
-def _prepare(model, x0, duration, dt, law, current, record_every, path, actuators=(), a0=None):
+def _prepare(model, x0, duration, dt, law, current, record_every, path, actuators=(), a0=None,
+             commands="allocated"):
     """The engine's arguments, every input checked and every size bounded; the records not allocated."""
     if not isinstance(model, Model6):
         raise ConfigTypeError(f"model must be a Model6 (auvsim.model6(vehicle)), got {type(model).__name__}",
@@ -197,7 +201,7 @@ def _prepare(model, x0, duration, dt, law, current, record_every, path, actuator
         raise ConfigError(f"{n_rows} recorded samples; at most {MAX_RECORDS6:g} (raise record_every)",
                           field="record_every")
     limits = np.array([ENVELOPE6[k] for k in STATE6_NAMES])
-    pa, ia, names = _pack_actuators(actuators)
+    pa, ia, names = _pack_actuators(actuators, commands)
     a0 = np.zeros(len(names)) if a0 is None else as_array(a0, "a0", (len(names),))
     for a, start in zip(actuators, a0):
         if a.beyond(np.array([start]))[0]:
@@ -227,7 +231,7 @@ def _run(engine, args, path: str) -> Run6:
 
 def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearFeedback6 | None = None,
               current=(0.0, 0.0, 0.0), record_every: int = 1, path: str = "compiled", actuators=(),
-              a0=None) -> Run6:
+              a0=None, commands: str = "allocated") -> Run6:
     """Integrate the 6-DOF model (module docstring).
 
     Parameters
@@ -250,17 +254,21 @@ def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearF
         (:mod:`auvsim.simulation.integrate6`); at most :data:`~auvsim.simulation.integrate6.MAX_ACTUATORS6`.
     a0 : array_like, optional
         The actuators' initial states (default zero).
+    commands : {"allocated", "direct"}
+        With actuators: the law's output is a force allocated to them (default), or, ``"direct"``,
+        its output ``j`` is actuator ``j``'s command, for a law that steers the fins itself.
     """
-    args = _prepare(model, x0, duration, dt, law, current, record_every, path, actuators, a0)
+    args = _prepare(model, x0, duration, dt, law, current, record_every, path, actuators, a0, commands)
     return _run(_compiled_engine() if path == "compiled" else integrate6, args, path)
 
 
-def commands_at(law: LinearFeedback6 | None, actuators, x, current=(0.0, 0.0, 0.0), t: float = 0.0) -> np.ndarray:
+def commands_at(law: LinearFeedback6 | None, actuators, x, current=(0.0, 0.0, 0.0), t: float = 0.0,
+                commands: str = "allocated") -> np.ndarray:
     """The actuators' commands at state ``x`` (12 body states) and time ``t``: the allocation of the law's demand."""
     from auvsim.simulation.integrate6 import _evaluate
 
     law = LinearFeedback6() if law is None else law
-    pa, ia, names = _pack_actuators(actuators)
+    pa, ia, names = _pack_actuators(actuators, commands)
     X = np.zeros(N_STATE6)
     X[:12] = as_array(x, "x0", (12,))
     c = np.zeros(MAX_ACTUATORS6)
