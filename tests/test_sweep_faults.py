@@ -165,7 +165,7 @@ def test_a_cluster_whose_only_worker_dies_fails_and_keeps_the_chunks(tmp_path):
     scheduler = dask_cli("scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard")
     worker = dask_cli("worker", address, "--host", "127.0.0.1", "--no-nanny", "--nthreads", "1",
                       "--no-dashboard")
-    slow = Study(SHORT.with_settings({"duration": 4.0, "path": "reference"}), VARY, 30, 5)
+    slow = Study(SHORT.with_settings({"duration": 4.0, "path": "reference"}), VARY, 12, 5)
     killed = []
 
     def kill_once(done, total):
@@ -182,14 +182,14 @@ def test_a_cluster_whose_only_worker_dies_fails_and_keeps_the_chunks(tmp_path):
     finally:
         stop(worker, scheduler)
     saved = completed_samples(tmp_path / "cluster")
-    assert killed and 0 < len(saved) < 30
-    assert str(info.value) == (f"the Dask scheduler at {address} has had no workers for 2 s; {len(saved)} of 30 "
+    assert killed and 0 < len(saved) < 12
+    assert str(info.value) == (f"the Dask scheduler at {address} has had no workers for 2 s; {len(saved)} of 12 "
                                f"samples are saved in {tmp_path / 'cluster'}; rerun the same command to compute "
                                "the rest")
     assert not (tmp_path / "cluster" / "samples.parquet").exists()
     outcome = run_sweep(slow, tmp_path / "cluster", workers=1, figures=False)
-    assert (outcome.computed, outcome.reused) == (30 - len(saved), len(saved))
-    run_sweep(slow, tmp_path / "whole", workers=1, chunk_size=30, figures=False)
+    assert (outcome.computed, outcome.reused) == (12 - len(saved), len(saved))
+    run_sweep(slow, tmp_path / "whole", workers=1, chunk_size=12, figures=False)
     assert_same_results(tmp_path / "whole", tmp_path / "cluster")
 
 

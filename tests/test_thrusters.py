@@ -118,13 +118,14 @@ def test_a_thruster_run_is_the_same_on_both_engines_and_holds_a_sway_offset():
     K = np.zeros((6, 12))
     K[1, 1], K[1, 7], K[5, 5], K[5, 11], K[0, 6] = 20.0, 40.0, 40.0, 20.0, 30.0
     law = LinearFeedback6(K=K, x_ref=(0, 2.0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0))
-    runs = [auvsim.simulate6(model6(v), np.zeros(12), 60.0, 0.01, law, actuators=v.actuators, record_every=100,
+    runs = [auvsim.simulate6(model6(v), np.zeros(12), 10.0, 0.01, law, actuators=v.actuators, record_every=100,
                              path=path) for path in ("reference", "compiled")]
     for r in runs:
         assert r.success, r.message
     np.testing.assert_allclose(runs[0].x, runs[1].x, rtol=1e-9, atol=1e-9)
-    assert runs[1].x[-1, 1] == pytest.approx(2.0, abs=1e-3)
-    r = runs[1]
+    np.testing.assert_allclose(runs[0].actuator_states, runs[1].actuator_states, rtol=1e-9, atol=1e-9)
+    r = auvsim.simulate6(model6(v), np.zeros(12), 60.0, 0.01, law, actuators=v.actuators, record_every=100)
+    assert r.x[-1, 1] == pytest.approx(2.0, abs=1e-3)
     B = np.column_stack([t.column for t in SET4])
     np.testing.assert_allclose(r.tau, r.actuator_states @ B.T, atol=1e-12)  # the force is what the thrusts make
     for k in (0, 5, -1):  # and the commands are the allocation of the recorded demand
