@@ -20,6 +20,7 @@ machine may be shared, and the ratios are what the floors are about.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import subprocess
@@ -158,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
     simulate_compiled(s.replace(duration=1.0))  # load the kernel (compiles it if the cache is empty)
     m6, x6, law6 = six_dof_case()
     six_compile, _ = timed(simulate6, m6, x6, 0.01, 0.01, law6)  # the 6-DOF engine is compiled on first use
+    actuators6 = load_vehicle6("remus100").actuators  # propeller, rudder, stern planes
+    a06 = [math.sqrt(3.86 / actuators6[0].k_T), 0.0, 0.0]
 
     results: dict[str, float] = {}
     executables = build_c()
@@ -174,6 +177,10 @@ def main(argv: list[str] | None = None) -> int:
             best["compiled"] = min(best.get("compiled", (np.inf,)), (seconds, r.eta[-1, 0], r.eta[-1, 1]))
             sec6, r6 = timed(simulate6, m6, x6, args.steps * 0.01, 0.01, law6, record_every=args.record_every)
             best["compiled-6dof"] = min(best.get("compiled-6dof", (np.inf,)), (sec6, r6.x[-1, 0], r6.x[-1, 1]))
+            sec6a, r6a = timed(simulate6, m6, x6, args.steps * 0.01, 0.01, law6, record_every=args.record_every,
+                               actuators=actuators6, a0=a06)
+            best["compiled-6dof-actuators"] = min(best.get("compiled-6dof-actuators", (np.inf,)),
+                                                  (sec6a, r6a.x[-1, 0], r6a.x[-1, 1]))
             seconds, rs = timed(simulate_batch, batch, workers=workers)
             best["batch"] = min(best.get("batch", (np.inf,)), (seconds, rs[0].eta[-1, 0], rs[0].eta[-1, 1]))
         ref_s = s.replace(duration=args.reference_steps * s.dt, path="reference")
@@ -188,6 +195,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{bool(np.array_equal(ref.x[-1], check.x[-1]))}")
     print(line("compiled", args.steps, *best["compiled"]))
     print(line("compiled-6dof", args.steps, *best["compiled-6dof"]))
+    print(line("compiled-6dof-actuators", args.steps, *best["compiled-6dof-actuators"]))
+    print(f"ratio_actuators_6dof={best['compiled-6dof'][0] / best['compiled-6dof-actuators'][0]:.3f}  # the same "
+          "REMUS turn through its propeller, rudder and stern planes (lags, limits, allocation) over ideal forces")
     ref6_steps = max(1, args.reference_steps // 10)
     sec6, _ = timed(simulate6, m6, x6, ref6_steps * 0.01, 0.01, law6, record_every=args.record_every, path="reference")
     print(f"path=reference-6dof steps={ref6_steps} seconds={sec6:.4f} steps_per_second={ref6_steps / sec6:.0f}")
