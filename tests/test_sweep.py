@@ -444,14 +444,36 @@ def test_an_interrupt_is_deferred_only_inside_the_block_and_a_second_signal_rais
     with pytest.raises(KeyboardInterrupt):
         outside.record(signal.SIGINT)
     deferred = Interrupt()
-    with deferred.deferring():
-        deferred.record(signal.SIGTERM)  # recorded, not raised
-        assert deferred.is_set()
-        with pytest.raises(Terminated):
-            deferred.record(signal.SIGINT)  # the user insists
-    with pytest.raises(Terminated):  # the first signal decides what is raised
+    with pytest.raises(Terminated):  # raised as the block ends: the first signal decides what is raised
+        with deferred.deferring():
+            deferred.record(signal.SIGTERM)  # recorded, not raised
+            assert deferred.is_set()
+            with pytest.raises(Terminated):
+                deferred.record(signal.SIGINT)  # the user insists
+    with pytest.raises(Terminated):
         deferred.check()
     Interrupt().check()  # nothing recorded: nothing raised
+    late = Interrupt()
+    with pytest.raises(KeyboardInterrupt):
+        with late.deferring():
+            late.record(signal.SIGINT)  # after the block's last check: raised as the block ends
+    with pytest.raises(ValueError):  # an exception leaving the block is not replaced by the interrupt
+        with late.deferring():
+            raise ValueError("x")
+
+
+def test_an_in_process_sweep_stops_after_the_chunk_in_hand_when_an_interrupt_was_swallowed(tmp_path):
+    from auvsim.core.interrupts import Interrupt
+
+    study, _ = load_study("paper-circle-2d", settings=["duration=1"], vary=["m=uniform:-10%:10%"], samples=6,
+                          seed=3)
+    interrupt = Interrupt()
+    with pytest.raises(KeyboardInterrupt):
+        with interrupt.deferring():
+            interrupt.record(signal.SIGINT)  # recorded, as if a library had swallowed the exception
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(study, tmp_path / "s", workers=1, chunk_size=2, figures=False, interrupt=interrupt)
+    assert completed_samples(tmp_path / "s") == {0, 1}
 
 
 def test_a_sweep_on_a_cluster_stops_at_its_next_poll_once_a_signal_is_recorded(tmp_path):
@@ -461,8 +483,9 @@ def test_a_sweep_on_a_cluster_stops_at_its_next_poll_once_a_signal_is_recorded(t
     study, _ = load_study("paper-circle-2d", settings=["duration=1"], vary=["m=uniform:-10%:10%"], samples=6,
                           seed=3)
     interrupt = Interrupt()
-    with interrupt.deferring():
-        interrupt.record(signal.SIGINT)
+    with pytest.raises(KeyboardInterrupt):
+        with interrupt.deferring():
+            interrupt.record(signal.SIGINT)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(study, tmp_path / "s", workers=2, chunk_size=2, figures=False, interrupt=interrupt)
     assert completed_samples(tmp_path / "s") == set()

@@ -56,9 +56,13 @@ class Interrupt:
 
     @contextmanager
     def deferring(self) -> Iterator[None]:
-        """In the block a first signal is only recorded; the block calls :meth:`check` where it can stop."""
+        """In the block a first signal is only recorded; the block calls :meth:`check` where it can stop.
+
+        A signal recorded after the block's last check is raised when the block ends normally.
+        """
         self._deferred += 1
         try:
             yield
         finally:
             self._deferred -= 1
+        self.check()

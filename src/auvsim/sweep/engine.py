@@ -86,9 +86,12 @@ class InProcessEngine:
     workers = 1
 
     def map(self, fn: Callable, identity: dict, chunks: Iterable[list[int]], interrupt=None) -> Results:
-        """Yield ``(chunk, rows)``; a signal interrupts at once (nothing here swallows it)."""
+        """Yield ``(chunk, rows)``; a signal interrupts at once, and one recorded but swallowed is raised
+        after each chunk."""
         for chunk in chunks:
             yield chunk, fn(identity, chunk)
+            if interrupt is not None:
+                interrupt.check()
 
 
 class DaskEngine:
