@@ -93,6 +93,16 @@ def test_lost_worker_is_retried(cluster, tmp_path):
 
 
 
+def _as_from_a_terminal() -> None:
+    """SIGINT handled by default in the child, as a command started from a terminal has it.
+
+    A suite started as a background job (``.ci/run &``) runs with SIGINT ignored, which every child
+    inherits and Python keeps; Ctrl-C then does nothing, by design.  That, not the sweep, was why
+    this test failed in such runs on 2026-12-23.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("sig, group", [(signal.SIGINT, True), (signal.SIGTERM, False)],
                          ids=["ctrl-c-to-the-group", "sigterm-to-the-command"])
 def test_ctrl_c_on_a_local_cluster_keeps_the_chunks_and_exits_130(sig, group, tmp_path):
@@ -106,7 +116,7 @@ def test_ctrl_c_on_a_local_cluster_keeps_the_chunks_and_exits_130(sig, group, tm
         [sys.executable, "-m", "auvsim", "sweep", "paper-circle-2d", "--set", "duration=20", "--samples", "20000",
          "--vary", "m=uniform:-10%:10%", "--out", str(out), "--workers", "2", "--chunk-size", "5"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-        env=dict(os.environ, PYTHONFAULTHANDLER="1"))
+        env=dict(os.environ, PYTHONFAULTHANDLER="1"), preexec_fn=_as_from_a_terminal)
     deadline = time.monotonic() + 120
     while not list(out.glob("parts/part-*.parquet")) and time.monotonic() < deadline:
         time.sleep(0.02)

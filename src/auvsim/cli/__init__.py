@@ -30,8 +30,6 @@ import traceback
 import warnings
 from contextlib import contextmanager
 
-from auvsim.core.interrupts import Interrupt, Terminated
-
 __all__ = ["main", "COMMANDS", "user_errors", "Terminated", "EXIT_OK", "EXIT_WARN", "EXIT_USAGE",
            "EXIT_DIVERGED", "EXIT_FIGURES", "EXIT_BUG", "EXIT_INTERRUPTED"]
 
@@ -126,29 +124,29 @@ def _check_out(out: str | None) -> None:
 _FLOAT_WARNINGS = r"(overflow|invalid value|divide by zero|underflow) encountered"
 
 
-@contextmanager
-def _signals_as_interrupt():
-    """SIGINT and SIGTERM recorded in an :class:`~auvsim.core.interrupts.Interrupt` in the block (main thread only).
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread when the process receives SIGTERM.
 
-    Outside the blocks that defer it, a signal raises :class:`KeyboardInterrupt` (:class:`Terminated`
-    for SIGTERM) at once.  An inherited SIG_IGN for SIGINT (a background job of a script) stays.
+    A :class:`KeyboardInterrupt`, so that every ``except KeyboardInterrupt``
+    path (leave nothing half-written, tell how to resume) serves SIGTERM too.
     """
-    interrupt = Interrupt()
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated()
+
+
+@contextmanager
+def _sigterm_as_interrupt():
+    """Turn SIGTERM into :class:`Terminated` while the block runs (main thread only)."""
     if threading.current_thread() is not threading.main_thread():
-        yield interrupt
+        yield
         return
-
-    def handler(signum, frame):
-        interrupt.record(signum)
-
-    signals = [signal.SIGTERM] + ([signal.SIGINT] if signal.getsignal(signal.SIGINT) is signal.default_int_handler
-                                  else [])
-    previous = {sig: signal.signal(sig, handler) for sig in signals}
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
-        yield interrupt
+        yield
     finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _report_bug(exc: BaseException, argv: list[str]) -> None:
@@ -170,9 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     expected = user_errors()
     try:
-        with _signals_as_interrupt() as interrupted, warnings.catch_warnings():
+        with _sigterm_as_interrupt(), warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=_FLOAT_WARNINGS, category=RuntimeWarning)
-            args._interrupt = interrupted
             return int(args._run(args) or 0)
     except KeyboardInterrupt as exc:
         how = " by SIGTERM" if isinstance(exc, Terminated) else ""

@@ -139,8 +139,7 @@ def run(args: argparse.Namespace) -> int:
         with SampleProgress(study.samples, desc=study.scenario.name, enabled=not args.quiet) as bar:
             outcome = run_sweep(study, out, workers=args.workers, scheduler=args.scheduler,
                                 chunk_size=chunk_size, fresh=args.fresh, figures=args.figures,
-                                progress=bar.update, warn=_warn,
-                                interrupt=getattr(args, "_interrupt", None))
+                                progress=bar.update, warn=_warn)
     except ConfigError as exc:
         raise in_flags(exc, flags) from None
     except KeyboardInterrupt:

@@ -33,7 +33,6 @@ from pathlib import Path
 from typing import Any
 
 from auvsim.core.errors import ConfigError
-from auvsim.core.interrupts import Interrupt
 from auvsim.sweep.engine import (
     CONNECT_TIMEOUT,
     MAX_WORKERS_PER_CPU,
@@ -181,7 +180,6 @@ def run_sweep(
     timeout: float = CONNECT_TIMEOUT,
     worker_timeout: float | None = None,
     warn: Callable[[str], None] | None = None,
-    interrupt: Interrupt | None = None,
 ) -> SweepOutcome:
     """Run (or finish) ``study`` into the directory ``out``.
 
@@ -203,10 +201,6 @@ def run_sweep(
     progress : callable, optional
         Called as ``progress(done, total)`` with the number of samples saved, once
         before the work starts and after every committed chunk.
-    interrupt : Interrupt, optional
-        The command's record of its signals (:mod:`auvsim.core.interrupts`).  On a cluster the
-        signals are deferred while chunks are awaited and committed, and the sweep stops at the
-        next poll, so that the KeyboardInterrupt is never raised inside Dask's own waits.
     warn : callable, optional
         Called with one line for each part file set aside (unreadable, or of
         another study) before the work starts; by default a :class:`SweepWarning`.
@@ -248,7 +242,7 @@ def run_sweep(
             chunks = missing_chunks(scan.runs if scan is not None else (), study.samples, size)
             fingerprint = study.fingerprint()
             try:
-                for chunk, rows in engine.map(run_samples, study.identity(), chunks, interrupt=interrupt):
+                for chunk, rows in engine.map(run_samples, study.identity(), chunks):
                     if isinstance(rows, BaseException):
                         failed += 1
                         first_failure = first_failure or (f"samples {chunk[0]}-{chunk[-1]}: "

@@ -29,7 +29,7 @@ import signal
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from contextlib import contextmanager, nullcontext, suppress
+from contextlib import contextmanager, suppress
 from typing import Any
 
 from auvsim.core.errors import ConfigError, ConfigTypeError
@@ -85,13 +85,9 @@ class InProcessEngine:
 
     workers = 1
 
-    def map(self, fn: Callable, identity: dict, chunks: Iterable[list[int]], interrupt=None) -> Results:
-        """Yield ``(chunk, rows)``; a signal interrupts at once, and one recorded but swallowed is raised
-        after each chunk."""
+    def map(self, fn: Callable, identity: dict, chunks: Iterable[list[int]]) -> Results:
         for chunk in chunks:
             yield chunk, fn(identity, chunk)
-            if interrupt is not None:
-                interrupt.check()
 
 
 class DaskEngine:
@@ -135,7 +131,7 @@ class DaskEngine:
                                f"{self.worker_timeout:g} s")
         return now if since is None else since
 
-    def _outcome(self, future, interrupt) -> Any:
+    def _outcome(self, future) -> Any:
         """The rows of a finished task, or the exception of a failed one, fetched without waiting forever.
 
         A result can be lost with its worker after the task finished; Dask then
@@ -143,8 +139,6 @@ class DaskEngine:
         """
         idle_since = None
         while True:
-            if interrupt is not None:
-                interrupt.check()
             if future.status == "error":
                 return future.exception()
             if future.status == "cancelled":
@@ -159,14 +153,11 @@ class DaskEngine:
                 if future.status not in ("error", "cancelled"):
                     raise
 
-    def map(self, fn: Callable, identity: dict, chunks: Iterable[list[int]], interrupt=None) -> Results:
+    def map(self, fn: Callable, identity: dict, chunks: Iterable[list[int]]) -> Results:
         """Yield ``(chunk, rows)``, or ``(chunk, exception)`` for a chunk that failed every retry.
 
         At most :data:`IN_FLIGHT_PER_WORKER` tasks per worker thread are
-        pending at a time; ``chunks`` is consumed as they finish.  With ``interrupt``
-        (:class:`~auvsim.core.interrupts.Interrupt`) a signal is deferred while this runs,
-        including while the caller handles a yielded chunk, and raised here at the next poll
-        (within :attr:`poll` seconds), never inside Dask's own waits.
+        pending at a time; ``chunks`` is consumed as they finish.
         """
         finished: queue.Queue = queue.Queue()  # filled by the futures' done callbacks (another thread)
         pending: dict[Any, list[int]] = {}
@@ -189,27 +180,21 @@ class DaskEngine:
                 pending[future] = chunk
                 future.add_done_callback(finished.put)
 
-        deferring = interrupt.deferring() if interrupt is not None else nullcontext()
         try:
-            with deferring:
-                submit(room())
+            submit(room())
+            idle_since = None
+            while pending:
+                try:
+                    future = finished.get(timeout=self.poll)
+                except queue.Empty:
+                    idle_since = self._idle(idle_since)
+                    continue
                 idle_since = None
-                while pending:
-                    if interrupt is not None:
-                        interrupt.check()
-                    try:
-                        future = finished.get(timeout=self.poll)
-                    except queue.Empty:
-                        idle_since = self._idle(idle_since)
-                        continue
-                    idle_since = None
-                    outcome = self._outcome(future, interrupt)
-                    chunk = pending.pop(future)
-                    future.release()
-                    yield chunk, outcome
-                    if interrupt is not None:
-                        interrupt.check()
-                    submit(room())
+                outcome = self._outcome(future)
+                chunk = pending.pop(future)
+                future.release()
+                yield chunk, outcome
+                submit(room())
         finally:
             if pending and not self._gone():
                 with suppress(Exception):  # the connection may drop meanwhile; the tasks die with it
