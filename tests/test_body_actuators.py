@@ -116,10 +116,10 @@ def _evaluate(demand, u, states):
     pa, ia, _ = _pack_actuators(REMUS100_ACTUATORS)
     q = np.zeros(102)
     q[:6] = demand  # a law of only feed-forward: the demand itself
-    X = np.zeros(20)
+    X = np.zeros(28)
     X[6], X[12:15] = u, states
     tau, c = np.zeros(6), np.zeros(8)
-    evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12))
+    evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12), np.zeros(8))
     return c[:3], tau
 
 

@@ -170,9 +170,17 @@ def test_the_compiled_engine_is_cached_with_a_stamp_of_every_module_it_compiles(
 
     import auvsim.actuators.body as actuators_body
 
+    import sys
+
+    from auvsim.core.kernels import kernel_closure
+
     assert set(engine6.DEPENDENCY_MODULES6) >= {integrate6, kernels6, model6_module, body6, actuators_body}
+    # every module holding a kernel the engine compiles (the generated dispatches are stamped by their source)
+    compiled_modules = {sys.modules[f.__module__] for f in kernel_closure([integrate6.integrate6])
+                        if f.__module__ in sys.modules}
+    assert compiled_modules <= set(engine6.DEPENDENCY_MODULES6)
     assert engine6._compiled_stamp6() == engine6.DEPENDENCY_STAMP6 == source_stamp(
-        (*engine6.DEPENDENCY_MODULES6, *integrate6.ACTUATOR_DISPATCH_SOURCES6))
+        (*engine6.DEPENDENCY_MODULES6, *engine6.DISPATCH_SOURCES6))
     assert source_stamp(engine6.DEPENDENCY_MODULES6[1:]) != engine6.DEPENDENCY_STAMP6
     assert all(not isinstance(f._cache, type(None)) and type(f._cache).__name__ != "NullCache"
                for f in engine6.CACHED_FUNCTIONS6)

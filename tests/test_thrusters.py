@@ -139,13 +139,13 @@ def _steady_force(actuators, demand, u=1.5, commands="allocated"):
     pa, ia, _ = _pack_actuators(tuple(actuators), commands)
     q = np.zeros(102)
     q[:6] = demand  # a law of only feed-forward: the demand itself
-    X = np.zeros(20)
+    X = np.zeros(28)
     X[6] = u
     tau, c = np.zeros(6), np.zeros(8)
-    _evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12))
+    _evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12), np.zeros(8))
     n = len(actuators)
     X[12:12 + n] = [np.clip(c[j], *a.bounds) for j, a in enumerate(actuators)]
-    _evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12))
+    _evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12), np.zeros(8))
     return c[:n].copy(), tau.copy()
 
 

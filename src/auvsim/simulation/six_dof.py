@@ -25,13 +25,14 @@ from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.simulation.limits import DIVERGENCE_LIMITS
 from auvsim.actuators.allocation import allocation_block
 from auvsim.actuators.thruster import Thruster
-from auvsim.simulation.integrate6 import (ACTUATOR_KINDS6, MAX_ACTUATORS6, N_STATE6, WORK_HEAD6, integrate6,
-                                           record_width)
+from auvsim.simulation.integrate6 import (ACTUATOR_KINDS6, MAX_ACTUATORS6, N_STATE6, STATUS_COMPLETE6, WORK_HEAD6,
+                                           integrate6, record_width)
+from auvsim.simulation.laws6 import LAWS6, MAX_LAW_OUTPUTS6, LinearFeedback6, PathFollowing6
 from auvsim.vehicles.kernels6 import WORK6, pack_model6
 from auvsim.vehicles.model6 import MAX_PITCH, STATE6_NAMES, Model6
 
-__all__ = ["LinearFeedback6", "Run6", "simulate6", "simulate6_batch", "commands_at", "ENVELOPE6", "MAX_STEPS6",
-           "MAX_RECORDS6", "COMMANDS6",
+__all__ = ["LinearFeedback6", "PathFollowing6", "Run6", "simulate6", "simulate6_batch", "commands_at", "ENVELOPE6", "MAX_STEPS6",
+           "MAX_RECORDS6", "COMMANDS6", "SUCCESS6",
            "MAX_BATCH_RECORDS6", "PATHS6"]
 
 #: Largest |state| per component before a run is stopped as diverged (the 4-DOF limits, and the same
@@ -52,35 +53,10 @@ COMMANDS6 = ("allocated", "direct")
 _STATUS = {0: "the run reached its end", 1: "pitch beyond the Euler angles' limit of +-89 deg",
            2: "the state left the divergence envelope",
            3: "a stage of the RK4 step left the model's range (pitch beyond 89 deg) while the state had not: "
-              "the step is too large for this motion; reduce dt"}
-
-
-@dataclass(frozen=True)
-class LinearFeedback6:
-    """``tau = tau0 + K (x_ref(t) - x)`` with ``x_ref(t) = x_ref + x_ref_rate t``, the heading error wrapped.
-
-    Attributes
-    ----------
-    tau0 : 6 floats
-        Feed-forward force and moment [N, N m].
-    K : 6 x 12 floats
-        Feedback gains (zero: a constant force).
-    x_ref, x_ref_rate : 12 floats
-        Reference state at t = 0 and its rate (``x_ref_rate[5]`` turns the heading).
-    """
-
-    tau0: tuple = (0.0,) * 6
-    K: tuple = ((0.0,) * 12,) * 6
-    x_ref: tuple = (0.0,) * 12
-    x_ref_rate: tuple = (0.0,) * 12
-
-    def __post_init__(self):
-        for name, shape in (("tau0", (6,)), ("K", (6, 12)), ("x_ref", (12,)), ("x_ref_rate", (12,))):
-            object.__setattr__(self, name, tuple(map(tuple, a)) if (a := as_array(getattr(self, name), name, shape)).ndim
-                               == 2 else tuple(a.tolist()))
-
-    def pack(self) -> np.ndarray:
-        return np.concatenate([self.tau0, np.ravel(self.K), self.x_ref, self.x_ref_rate])
+              "the step is too large for this motion; reduce dt",
+           STATUS_COMPLETE6: "the path's last waypoint was reached"}
+#: The statuses of a successful run: its end, or its mission complete.
+SUCCESS6 = (0, STATUS_COMPLETE6)
 
 
 def _compiled_engine():
@@ -109,10 +85,17 @@ class Run6:
         The actuators' names (empty without actuators).
     actuator_states, commands : ndarray, shape (n, len(actuators)), or None
         Each actuator's state (a fin's angle [rad], a shaft speed [rad/s]) and its command.
+    law_labels : tuple of str
+        The names of the law's states and then of its outputs (empty for a linear law).
+    law_signals : ndarray, shape (n, len(law_labels)), or None
+        The law's states and outputs: for path following, the leg, the guidance's state, the
+        integrals and reference filter, the along-track, cross-track and vertical errors, the
+        desired heading and pitch (:mod:`auvsim.control.path_following6`).
     success : bool
     status : int
         0 done, 1 pitch beyond the Euler angles' limit, 2 outside the divergence envelope, 3 a stage of
-        an RK4 step beyond the pitch limit while the state was not (dt too large).
+        an RK4 step beyond the pitch limit while the state was not (dt too large), 4 the path's
+        last waypoint reached (a success).
     message : str
     path : str
     labels : tuple of str
@@ -130,10 +113,21 @@ class Run6:
     actuators: tuple = ()
     actuator_states: np.ndarray | None = None
     commands: np.ndarray | None = None
+    law_labels: tuple = ()
+    law_signals: np.ndarray | None = None
+
+    def signal(self, name: str) -> np.ndarray:
+        """The law's signal ``name`` (one of :attr:`law_labels`) at the recorded times."""
+        if name not in self.law_labels:
+            raise ConfigError(f"no law signal {name!r}; this run has {', '.join(self.law_labels) or 'none'}",
+                              field="signal")
+        return self.law_signals[:, self.law_labels.index(name)]
 
 
-def _pack_actuators(actuators, commands: str = "allocated") -> tuple[np.ndarray, np.ndarray, tuple]:
-    """The float block, ``[n, kind_0, offset_0, ..., allocation offset, direct]`` and the names of ``actuators``."""
+def _pack_actuators(actuators, commands: str = "allocated", law_kind: type = LinearFeedback6
+                    ) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """The float block, ``[n, kind_0, offset_0, ..., allocation offset, direct, law kind, law states, law outputs]``
+    and the names of ``actuators``."""
     if commands not in COMMANDS6:
         raise ConfigError(f"commands must be one of {', '.join(COMMANDS6)}, got {commands!r}", field="commands")
     if isinstance(actuators, (str, bytes)) or not isinstance(actuators, (tuple, list)):
@@ -168,6 +162,7 @@ def _pack_actuators(actuators, commands: str = "allocated") -> tuple[np.ndarray,
         raise ConfigError(f"direct commands: the law has 6 outputs, for at most 6 actuators, got {len(actuators)}",
                           field="commands")
     ints.append(COMMANDS6.index(commands))
+    ints += [LAWS6.index(law_kind), len(law_kind.states), len(law_kind.outputs)]
     return (np.concatenate(blocks) if blocks else np.zeros(1)), np.array(ints, dtype=np.int64), names
 
 
@@ -180,8 +175,12 @@ def _prepare(model, x0, duration, dt, law, current, record_every, path, actuator
     if path not in PATHS6:
         raise ConfigError(f"path must be one of {', '.join(PATHS6)}, got {path!r}", field="path")
     law = LinearFeedback6() if law is None else law
-    if not isinstance(law, LinearFeedback6):
-        raise ConfigTypeError(f"law must be a LinearFeedback6, got {type(law).__name__}", field="law")
+    if type(law) not in LAWS6:
+        raise ConfigTypeError(f"law must be one of {', '.join(c.__name__ for c in LAWS6)}, got {type(law).__name__}",
+                              field="law")
+    if law.states and commands == "direct":
+        raise ConfigError(f"commands = \"direct\" is for a law that outputs the actuators' commands; "
+                          f"{type(law).__name__} outputs forces, allocated to them", field="commands")
     x0 = as_array(x0, "x0", (12,))
     duration = as_float(duration, "duration", positive=True)
     dt = as_float(dt, "dt", positive=True)
@@ -201,7 +200,7 @@ def _prepare(model, x0, duration, dt, law, current, record_every, path, actuator
         raise ConfigError(f"{n_rows} recorded samples; at most {MAX_RECORDS6:g} (raise record_every)",
                           field="record_every")
     limits = np.array([ENVELOPE6[k] for k in STATE6_NAMES])
-    pa, ia, names = _pack_actuators(actuators, commands)
+    pa, ia, names = _pack_actuators(actuators, commands, type(law))
     a0 = np.zeros(len(names)) if a0 is None else as_array(a0, "a0", (len(names),))
     for a, start in zip(actuators, a0):
         if a.beyond(np.array([start]))[0]:
@@ -210,26 +209,31 @@ def _prepare(model, x0, duration, dt, law, current, record_every, path, actuator
             raise ConfigError(f"dt = {dt:g} s is longer than {a.name}'s time constant {a.time_constant:g} s; "
                               "reduce dt", field="dt")
     x = np.zeros(N_STATE6)
-    x[:12], x[12:12 + len(names)] = x0, a0
-    return pack_model6(model), law.pack(), pa, ia, Vc, x, dt, n_steps, record_every, n_rows, limits, names
+    na, nl = len(names), len(law.states)
+    x[:12], x[12:12 + na], x[12 + na:12 + na + nl] = x0, a0, law.start(x0)
+    return (pack_model6(model), law.pack(model.vehicle), pa, ia, Vc, x, dt, n_steps, record_every, n_rows, limits,
+            names, law)
 
 
 def _run(engine, args, path: str) -> Run6:
     """Allocate the records of one run, run ``engine`` on them, and build its result."""
-    p, q, pa, ia, Vc, x0, dt, n_steps, record_every, n_rows, limits, names = args
-    na = len(names)
-    records = np.empty((n_rows, record_width(na)))
+    p, q, pa, ia, Vc, x0, dt, n_steps, record_every, n_rows, limits, names, law = args
+    na, nl, no = len(names), len(law.states), len(law.outputs)
+    records = np.empty((n_rows, record_width(na, nl, no)))
     work = np.zeros(WORK_HEAD6 + WORK6)
     status, steps, rows = engine(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits, work)
     message = _STATUS[int(status)] + ("" if status == 0 else f" at t = {steps * dt:.6g} s")
     out = records[:rows]
-    return Run6(t=out[:, 0], x=out[:, 1:13], tau=out[:, 13:19], tau_demand=out[:, 19:25], success=status == 0,
+    law_at = 25 + 2 * na
+    return Run6(t=out[:, 0], x=out[:, 1:13], tau=out[:, 13:19], tau_demand=out[:, 19:25], success=status in SUCCESS6,
+                law_labels=law.labels(), law_signals=out[:, law_at:law_at + nl + no] if nl + no else None,
                 status=int(status), message=message, path=path, actuators=names,
                 actuator_states=out[:, 25:25 + na] if na else None,
                 commands=out[:, 25 + na:25 + 2 * na] if na else None)
 
 
-def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearFeedback6 | None = None,
+def simulate6(model: Model6, x0, duration: float, dt: float = 0.01,
+              law: LinearFeedback6 | PathFollowing6 | None = None,
               current=(0.0, 0.0, 0.0), record_every: int = 1, path: str = "compiled", actuators=(),
               a0=None, commands: str = "allocated") -> Run6:
     """Integrate the 6-DOF model (module docstring).
@@ -242,8 +246,9 @@ def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearF
         Initial ``[eta, nu]``.
     duration, dt : float
         Length of the run and RK4 step [s].
-    law : LinearFeedback6, optional
-        The forces; default none.
+    law : LinearFeedback6 or PathFollowing6, optional
+        The forces; default none.  A :class:`PathFollowing6` law has states of its own, integrated
+        with the run, and may end it when its path is done (status 4, a success).
     current : array_like, shape (3,)
         Constant earth-fixed current [m/s].
     record_every : int
@@ -262,23 +267,29 @@ def simulate6(model: Model6, x0, duration: float, dt: float = 0.01, law: LinearF
     return _run(_compiled_engine() if path == "compiled" else integrate6, args, path)
 
 
-def commands_at(law: LinearFeedback6 | None, actuators, x, current=(0.0, 0.0, 0.0), t: float = 0.0,
-                commands: str = "allocated") -> np.ndarray:
+def commands_at(law: LinearFeedback6 | PathFollowing6 | None, actuators, x, current=(0.0, 0.0, 0.0), t: float = 0.0,
+                commands: str = "allocated", vehicle=None) -> np.ndarray:
     """The actuators' commands at state ``x`` (12 body states) and time ``t``: the allocation of the law's demand."""
     from auvsim.simulation.integrate6 import _evaluate
 
     law = LinearFeedback6() if law is None else law
-    pa, ia, names = _pack_actuators(actuators, commands)
+    if type(law) not in LAWS6:
+        raise ConfigTypeError(f"law must be one of {', '.join(c.__name__ for c in LAWS6)}, got {type(law).__name__}",
+                              field="law")
+    if vehicle is None and law.states:
+        raise ConfigError(f"commands_at: a {type(law).__name__} needs the vehicle", field="vehicle")
+    pa, ia, names = _pack_actuators(actuators, commands, type(law))
     X = np.zeros(N_STATE6)
     X[:12] = as_array(x, "x0", (12,))
+    X[12 + len(names):12 + len(names) + len(law.states)] = law.start(X[:12])
     c = np.zeros(MAX_ACTUATORS6)
-    _evaluate(law.pack(), pa, ia, as_array(current, "current", (3,)), float(t), X, np.zeros(6), np.zeros(6), c,
-              np.zeros(12))
+    _evaluate(law.pack(vehicle), pa, ia, as_array(current, "current", (3,)), float(t), X, np.zeros(6), np.zeros(6), c,
+              np.zeros(12), np.zeros(MAX_LAW_OUTPUTS6))
     return c[:len(names)].copy()
 
 
 def simulate6_batch(model: Model6, x0s: Sequence, duration: float, dt: float = 0.01,
-                    law: LinearFeedback6 | None = None, current=(0.0, 0.0, 0.0), record_every: int = 1,
+                    law: LinearFeedback6 | PathFollowing6 | None = None, current=(0.0, 0.0, 0.0), record_every: int = 1,
                     workers: int = 2) -> list[Run6]:
     """:func:`simulate6` of each initial state in ``x0s`` on the compiled engine, ``workers`` threads at once."""
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
