@@ -48,5 +48,13 @@ def run6(args: argparse.Namespace, default_out_dir, cli_wording) -> int:
         print(f"  final position   ({m['final_x']:.4g}, {m['final_y']:.4g}, {m['final_z']:.4g}) m")
         print(f"  final speed      {m['final_speed']:.4g} m/s, yaw rate {m['final_r']:.4g} rad/s")
         print(f"  largest roll     {m['max_abs_roll']:.4g} rad, pitch {m['max_abs_pitch']:.4g} rad")
+        if scenario.guidance is not None:
+            from auvsim.analysis.guidance6 import path_metrics
+
+            g = path_metrics(run, scenario.guidance)
+            print(f"  cross-track      RMS {g['cross_track_rmse']:.4g} m, largest {g['cross_track_max']:.4g} m, "
+                  f"steady {g['cross_track_steady']:.4g} m ({scenario.guidance.guidance.upper()})")
+            print(f"  waypoints        {g['waypoints_reached']:.0f} of {g['waypoints']:.0f} reached"
+                  + (f" in {g['mission_time']:.6g} s" if g["mission_time"] == g["mission_time"] else ""))
         print(f"results: {out_dir} ({len(files)} files)")
     return run_outcome(run.success, run.message, out_dir, failures)

@@ -20,6 +20,24 @@ buoyancy fed forward.  Files::
     heading_rate = 0.05
     [current]
     velocity = [0.0, 0.3, 0.0]    # earth-fixed north, east, down [m/s]
+
+Instead of ``[autopilot]``, a ``[guidance]`` table follows a path of waypoints with line-of-sight
+guidance and the torpedo's autopilots (:class:`~auvsim.control.path_following6.PathFollowing6`)::
+
+    [guidance]
+    law = "alos"                  # los, ilos or alos (auvsim.guidance.los.GUIDANCE_LAWS)
+    lookahead = 10.0              # m, Delta
+    kappa = 1.0                   # ILOS integral gain
+    gamma = 0.001                 # ALOS adaptation gain [1/(m s)]
+    speed = 1.5                   # m/s through the water
+    heading = "pid"               # or "smc"
+    [guidance.path]
+    north = [0.0, 3000.0]         # m
+    east = [0.0, 0.0]             # m
+    down = [10.0, 10.0]           # m (optional: 0)
+    acceptance_radius = 5.0       # m
+    finish = true                 # end the run at the last waypoint (status 4, a success)
+    [guidance.gains]              # any of auvsim.control.path_following6.PATH_GAINS
 """
 
 from __future__ import annotations
@@ -38,12 +56,14 @@ import numpy as np
 from auvsim.core.config import (FrozenMap, as_float, as_vector, check_keys, preset_names, read_toml,
                                 resolve_preset)
 from auvsim.core.errors import ConfigError, ConfigTypeError, suggest
+from auvsim.guidance.los import WaypointPath
 from auvsim.simulation.settings import parse_setting
-from auvsim.simulation.six_dof import PATHS6, LinearFeedback6, Run6, commands_at, simulate6
+from auvsim.simulation.six_dof import PATHS6, LinearFeedback6, PathFollowing6, Run6, commands_at, simulate6
 from auvsim.vehicles.body6 import Vehicle6, load_vehicle6, vehicle_to_toml6
 from auvsim.vehicles.model6 import STATE6_NAMES, _terms, hydrodynamic_forces, model6
 
 __all__ = ["Scenario6", "Autopilot6", "AUTOPILOT_GAINS", "ACTUATIONS6", "start_commands", "load_scenario6",
+           "guidance_from_table",
            "scenario6_presets", "is_scenario6", "scenario6_to_toml"]
 
 #: Feedback gains of the autopilot: surge [N s/m], heading [N m/rad, N m s/rad], depth [N/m, N s/m], pitch
@@ -52,11 +72,13 @@ __all__ = ["Scenario6", "Autopilot6", "AUTOPILOT_GAINS", "ACTUATIONS6", "start_c
 AUTOPILOT_GAINS = MappingProxyType({"k_u": 20.0, "k_psi": 100.0, "k_r": 40.0, "k_z": 30.0, "k_w": 40.0,
                                     "k_theta": 300.0, "k_q": 60.0, "k_z_theta": 0.0})
 TOP_KEYS = ("dof", "name", "description", "vehicle", "duration", "dt", "record_every", "path", "x0", "autopilot",
-            "current", "actuation", "ballast")
+            "current", "actuation", "ballast", "guidance")
 #: Registry: actuation -> the actuators of the run, from the vehicle.  ``ideal``: none, the autopilot's
 #: forces act on the body as they are; ``vehicle``: the vehicle's own actuators, allocated the forces.
 ACTUATIONS6 = MappingProxyType({"ideal": lambda vehicle: (), "vehicle": lambda vehicle: vehicle.actuators})
 AUTOPILOT_KEYS = ("speed", "heading", "heading_rate", "depth", "gains")
+GUIDANCE_KEYS = ("law", "lookahead", "kappa", "gamma", "speed", "heading", "path", "gains")
+PATH_KEYS = ("north", "east", "down", "acceptance_radius", "finish")
 
 
 @dataclass(frozen=True)
@@ -123,6 +145,7 @@ class Scenario6:
     description: str = ""
     actuation: str = "ideal"
     ballast: float = 0.0
+    guidance: PathFollowing6 | None = None
 
     def __post_init__(self):
         if not isinstance(self.vehicle, Vehicle6):
@@ -132,6 +155,11 @@ class Scenario6:
         object.__setattr__(self, "current", as_vector(self.current, "current.velocity", 3))
         if self.autopilot is not None and not isinstance(self.autopilot, Autopilot6):
             raise ConfigTypeError("autopilot must be an Autopilot6", field="autopilot")
+        if self.guidance is not None and not isinstance(self.guidance, PathFollowing6):
+            raise ConfigTypeError("guidance must be a PathFollowing6", field="guidance")
+        if self.guidance is not None and self.autopilot is not None:
+            raise ConfigError("a scenario has an [autopilot] or a [guidance] table, not both: the guidance "
+                              "brings its own autopilots", field="guidance")
         if self.path not in PATHS6:
             raise ConfigError(f"path must be one of {', '.join(PATHS6)}, got {self.path!r}", field="path")
         if not isinstance(self.actuation, str) or self.actuation not in ACTUATIONS6:
@@ -174,6 +202,14 @@ class Scenario6:
         """The actuators of the run (:data:`ACTUATIONS6`)."""
         return ACTUATIONS6[self.actuation](self.vehicle)
 
+    def law(self, vehicle: Vehicle6 | None = None) -> LinearFeedback6 | PathFollowing6 | None:
+        """The run's law: the guidance, or the autopilot's linear feedback for ``vehicle``, or none."""
+        if self.guidance is not None:
+            return self.guidance
+        if self.autopilot is not None:
+            return self.autopilot.law(vehicle if vehicle is not None else self.trimmed_vehicle())
+        return None
+
     def run(self, path: str | None = None) -> Run6:
         """Simulate it (:func:`auvsim.simulation.six_dof.simulate6`).
 
@@ -181,23 +217,44 @@ class Scenario6:
         at its cruise speed starts with its propeller turning.
         """
         vehicle = self.trimmed_vehicle()
-        law = self.autopilot.law(vehicle) if self.autopilot is not None else None
+        law = self.law(vehicle)
         actuators = self.actuators()
-        a0 = start_commands(law, actuators, self.x0, self.current) if actuators else None
+        a0 = start_commands(law, actuators, self.x0, self.current, vehicle) if actuators else None
         return simulate6(model6(vehicle), self.x0, self.duration, self.dt, law, current=self.current,
                          record_every=self.record_every, path=path or self.path, actuators=actuators, a0=a0)
 
 
-def start_commands(law: LinearFeedback6 | None, actuators: tuple, x0, current) -> np.ndarray:
+def start_commands(law, actuators: tuple, x0, current, vehicle: Vehicle6 | None = None) -> np.ndarray:
     """Each actuator's command at t = 0 (the allocation of the law's demand), clipped to its limits."""
     return np.array([min(max(c, a.bounds[0]), a.bounds[1])
-                     for c, a in zip(commands_at(law, actuators, x0, current), actuators)])
+                     for c, a in zip(commands_at(law, actuators, x0, current, vehicle=vehicle), actuators)])
+
+
+def guidance_from_table(table: Mapping[str, Any]) -> PathFollowing6:
+    """A :class:`PathFollowing6` from a scenario's ``[guidance]`` table (module docstring)."""
+    if not isinstance(table, Mapping):
+        raise ConfigTypeError("guidance must be a table", field="guidance")
+    check_keys(table, GUIDANCE_KEYS, "guidance")
+    if "path" not in table:
+        raise ConfigError("guidance needs a [guidance.path] table of waypoints (north, east, down)",
+                          field="guidance.path")
+    path = table["path"]
+    if not isinstance(path, Mapping):
+        raise ConfigTypeError("guidance.path must be a table", field="guidance.path")
+    check_keys(path, PATH_KEYS, "guidance.path")
+    for key in ("north", "east"):
+        if key not in path:
+            raise ConfigError(f"guidance.path needs {key} = [...] (metres)", field=f"guidance.path.{key}")
+    options = {k: v for k, v in table.items() if k not in ("path", "law")}
+    return PathFollowing6(path=WaypointPath(**path), guidance=table.get("law", "los"), **options)
 
 
 def _set(data: dict, key: str, value: Any) -> None:
     parts = key.split(".")
     if parts[0] not in TOP_KEYS:
         raise ConfigError(f"unknown 6-DOF scenario key '{key}'{suggest(parts[0], TOP_KEYS)}", field=key)
+    if parts == ["guidance"] and isinstance(value, str):  # --set guidance=ilos: the law, the path kept
+        parts = ["guidance", "law"]
     node = data
     for part in parts[:-1]:
         node = node.setdefault(part, {})
@@ -233,6 +290,9 @@ def scenario6_from_dict(data: Mapping[str, Any], base: Path | None = None) -> Sc
     if autopilot is not None:
         check_keys(autopilot, AUTOPILOT_KEYS, "autopilot")
         autopilot = Autopilot6(**autopilot)
+    guidance = data.get("guidance")
+    if guidance is not None:
+        guidance = guidance_from_table(guidance)
     current = data.get("current", {})
     check_keys(current, ("velocity",), "current")
     record_every = data.get("record_every", 1)
@@ -243,7 +303,7 @@ def scenario6_from_dict(data: Mapping[str, Any], base: Path | None = None) -> Sc
                      autopilot=autopilot, current=current.get("velocity", (0.0, 0.0, 0.0)),
                      path=data.get("path", "compiled"), name=data.get("name", "scenario6"),
                      description=data.get("description", ""), actuation=data.get("actuation", "ideal"),
-                     ballast=data.get("ballast", 0.0))
+                     ballast=data.get("ballast", 0.0), guidance=guidance)
 
 
 def load_scenario6(name_or_path: str | Path, settings: Iterable[str] = ()) -> Scenario6:
@@ -299,5 +359,16 @@ def scenario6_to_toml(s: Scenario6) -> str:
         lines += ["", "[autopilot]", f"speed = {a.speed!r}", f"heading = {a.heading!r}",
                   f"heading_rate = {a.heading_rate!r}", f"depth = {a.depth!r}", "", "[autopilot.gains]",
                   *(f"{k} = {x!r}" for k, x in a.gains.items())]
+    if s.guidance is not None:
+        g, p = s.guidance, s.guidance.path
+
+        def floats(xs):
+            return "[" + ", ".join(repr(float(x)) for x in xs) + "]"
+        lines += ["", "[guidance]", f"law = {json.dumps(g.guidance)}", f"lookahead = {g.lookahead!r}",
+                  f"kappa = {g.kappa!r}", f"gamma = {g.gamma!r}", f"speed = {g.speed!r}",
+                  f"heading = {json.dumps(g.heading)}", "", "[guidance.path]", f"north = {floats(p.north)}",
+                  f"east = {floats(p.east)}", f"down = {floats(p.down)}",
+                  f"acceptance_radius = {p.acceptance_radius!r}", f"finish = {'true' if p.finish else 'false'}",
+                  "", "[guidance.gains]", *(f"{k} = {x!r}" for k, x in g.gains.items())]
     lines += ["", vehicle_to_toml6(s.vehicle, table="vehicle").rstrip()]
     return "\n".join(lines) + "\n"

@@ -1,0 +1,214 @@
+"""Path following of the 6-DOF torpedo: LOS, ILOS and ALOS guidance with the autopilots (issue 13).
+
+Against independent answers: the LOS offset from the kinematics (docs/guidance.md), the crab angle
+from the run's own velocities, the leg geometry against a rotation matrix, and the compiled engine
+against the reference engine; the autopilots' anti-windup on their kernels.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from auvsim.analysis.guidance6 import crab_angle, path_metrics
+from auvsim.cli import main
+from auvsim.control.path_following6 import PATH_GAINS, PATH_LAW, PATH_STATES, PathFollowing6, path_rates
+from auvsim.core.errors import ConfigError
+from auvsim.guidance.los import GUIDANCE_LAWS, PATH, WaypointPath, leg_errors, los_offset, next_leg
+from auvsim.simulation.scenario6 import load_scenario6, scenario6_from_dict, scenario6_to_toml
+
+U_R, V_C, DELTA = 1.5, 0.3, 10.0
+
+
+@pytest.fixture(scope="module")
+def lines():
+    """The three line presets, run once on the compiled engine."""
+    return {law: (s := load_scenario6(f"remus-line-{law}"), s.run()) for law in GUIDANCE_LAWS}
+
+
+def test_proportional_los_settles_at_the_offset_the_kinematics_give(lines):
+    scenario, run = lines["los"]
+    m = path_metrics(run, scenario.guidance)
+    expected = los_offset(DELTA, V_C, U_R)  # Delta V_c / sqrt(U_r^2 - V_c^2) = 2.0412 m
+    assert expected == pytest.approx(DELTA * V_C / math.sqrt(U_R**2 - V_C**2))
+    assert m["cross_track_steady"] == pytest.approx(expected, rel=1e-3)
+    # the heading that holds the leg: turned into the current by asin(V_c / U_r)
+    assert run.x[-1, 5] == pytest.approx(-math.asin(V_C / U_R), abs=1e-4)
+    assert run.success and m["waypoints_reached"] == 0.0 and math.isnan(m["mission_time"])
+
+
+@pytest.mark.parametrize("law", ["ilos", "alos"])
+def test_integral_and_adaptive_los_remove_the_offset(lines, law):
+    scenario, run = lines[law]
+    m = path_metrics(run, scenario.guidance)
+    assert m["cross_track_steady"] < 1e-4  # the issue's floor is 0.05 m
+    assert m["cross_track_max"] < 2.5 and abs(run.signal("vertical_track_error")).max() < 0.05
+    crab = math.asin(V_C / U_R)  # the vehicle moves through the water along its heading: no sideslip left
+    assert m["crab_angle_steady"] == pytest.approx(crab, abs=1e-4)
+    if law == "alos":  # the estimate converges to the true crab angle
+        assert m["crab_angle_estimate"] == pytest.approx(m["crab_angle_steady"], abs=1e-4)
+    else:  # the ILOS integral holds psi_d = -atan(kappa s / Delta) = -crab
+        s = run.signal("ilos_integral")[-1]
+        assert scenario.guidance.kappa * s == pytest.approx(DELTA * math.tan(crab), rel=1e-4)
+
+
+def test_the_sliding_mode_heading_autopilot_follows_the_line_too():
+    s = load_scenario6("remus-line-alos", settings=["guidance.heading=\"smc\"", "duration=400"])
+    run = s.run()
+    assert run.success and path_metrics(run, s.guidance)["cross_track_steady"] < 0.05
+
+
+@pytest.mark.parametrize("name, depth_error", [("remus-waypoints", 0.05), ("remus-waypoints-3d", 2.0)])
+def test_the_simremus100_mission_reaches_every_waypoint(name, depth_error):
+    s = load_scenario6(name)
+    run = s.run()
+    m = path_metrics(run, s.guidance)
+    assert run.status == 4 and run.success and "last waypoint" in run.message
+    assert m["waypoints_reached"] == m["waypoints"] == 6 and m["mission_time"] == run.t[-1] < s.duration
+    end = s.guidance.path.waypoints[-1]
+    # the run ends within the acceptance radius of the last waypoint, measured along the leg
+    x_e, y_e = run.signal("along_track_error")[-1], run.signal("cross_track_error")[-1]
+    assert np.hypot(*(s.guidance.path.waypoints[-1, :2] - s.guidance.path.waypoints[-2, :2])) - x_e <= 5.0 + 0.02
+    assert abs(y_e) < 5.0 and np.hypot(*(run.x[-1, :2] - end[:2])) < 8.0
+    assert m["vertical_track_max"] < depth_error
+    legs = run.signal("leg")
+    assert np.all(np.diff(legs) >= 0) and set(np.unique(legs)) == set(range(6))  # each leg in turn
+
+
+def test_the_engines_agree_through_a_leg_switch():
+    """A short path whose first leg ends 12 m ahead: the switch falls inside a 20 s run on both engines."""
+    s = load_scenario6("remus-line-alos", settings=["duration=20", "guidance.path.north=[0.0, 12.0, 100.0]",
+                                                    "guidance.path.east=[0.0, 0.0, 40.0]",
+                                                    "guidance.path.down=[10.0, 10.0, 12.0]"])
+    fast, slow = s.run(), s.run(path="reference")
+    assert fast.success and slow.success and fast.signal("leg")[-1] == 1.0
+    np.testing.assert_array_equal(fast.signal("leg"), slow.signal("leg"))
+    np.testing.assert_allclose(fast.x, slow.x, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast.law_signals, slow.law_signals, rtol=0, atol=1e-8)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-1e3, 1e3), min_size=6, max_size=6), st.floats(-2e3, 2e3), st.floats(-2e3, 2e3),
+       st.floats(0, 200))
+def test_leg_errors_are_the_position_in_the_legs_rotated_frame(coords, x, y, z):
+    n0, e0, d0, n1, e1, d1 = coords
+    if math.hypot(n1 - n0, e1 - e0) < 1.0:
+        return
+    path = WaypointPath(north=(n0, n1), east=(e0, e1), down=(d0, d1))
+    x_e, y_e, z_e, pi_h, pi_v, length, z_path = leg_errors(path.pack(), 0, 0, x, y, z)
+    R = np.array([[math.cos(pi_h), -math.sin(pi_h)], [math.sin(pi_h), math.cos(pi_h)]])
+    np.testing.assert_allclose(np.array([n0, e0]) + R @ [x_e, y_e], [x, y], atol=1e-9 * (1 + abs(x) + abs(y)))
+    assert length == pytest.approx(math.hypot(n1 - n0, e1 - e0))
+    f = min(max(x_e / length, 0.0), 1.0)
+    assert z_path == pytest.approx(d0 + f * (d1 - d0), abs=1e-9)
+    assert z_e == pytest.approx((z - z_path) * math.cos(math.atan2(d0 - d1, length)), abs=1e-9)
+
+
+def test_legs_switch_by_the_along_track_rule():
+    q = WaypointPath(north=(0.0, 100.0, 100.0), east=(0.0, 0.0, 50.0), acceptance_radius=5.0).pack()
+    assert next_leg(q, 0, 0, 94.9, 30.0) == 0  # 5.1 m to go along the leg, however far off it
+    assert next_leg(q, 0, 0, 95.0, 30.0) == 1
+    assert next_leg(q, 0, 1, 100.0, 45.0) == -1  # the last waypoint: finished
+    endless = WaypointPath(north=(0.0, 100.0), east=(0.0, 0.0), finish=False).pack()
+    assert next_leg(endless, 0, 0, 200.0, 0.0) == 0
+
+
+def _rates(short, z_e=1.0, e_psi=0.2, e_u=0.1):
+    """The law's state rates with the outputs and shortfall given (LOS, PID)."""
+    law = PathFollowing6(WaypointPath(north=(0.0, 100.0), east=(0.0, 0.0)))
+    from auvsim.vehicles.body6 import load_vehicle6
+
+    q = law.pack(load_vehicle6("remus100"))
+    X = np.zeros(28)
+    X[6] = law.speed - e_u
+    X[12 + PATH_STATES.index("psi_ref")] = e_psi
+    g = np.zeros(8)
+    g[2] = z_e
+    d = np.full(6, 1.0)
+    out = np.zeros(28)
+    path_rates(q, np.zeros(3), 0.0, X, 12, d, np.asarray(short, dtype=float), g, out)
+    return {name: out[12 + i] for i, name in enumerate(PATH_STATES)}
+
+
+def test_an_integral_is_held_while_its_row_falls_short_the_way_it_pushes():
+    free = _rates(np.zeros(6))
+    assert free["heading_integral"] == pytest.approx(0.2) and free["surge_integral"] == pytest.approx(0.1)
+    assert free["depth_integral"] == 1.0
+    held = _rates([0.5, 0, 0, 0, 0.5, 0.5])  # X, M and N all short in the direction the errors push
+    assert held["heading_integral"] == held["surge_integral"] == held["depth_integral"] == 0.0
+    back = _rates([-0.5, 0, 0, 0, -0.5, -0.5])  # short the other way: integrating unwinds it
+    assert back["heading_integral"] == pytest.approx(0.2) and back["depth_integral"] == 1.0
+
+
+def test_los_offset_needs_a_current_slower_than_the_vehicle():
+    assert los_offset(20.0, -0.3, 1.5) == pytest.approx(-los_offset(20.0, 0.3, 1.5))
+    with pytest.raises(ConfigError) as info:
+        los_offset(10.0, 1.5, 1.5)
+    assert info.value.field == "current"
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"north": (0.0,), "east": (0.0,)}, "path.north"),
+    ({"north": (0.0, 1.0), "east": (0.0, 1.0, 2.0)}, "path"),
+    ({"north": (0.0, 0.0), "east": (5.0, 5.0), "down": (0.0, 10.0)}, "path"),  # a vertical leg
+    ({"north": (0.0, 1.0), "east": (0.0, 0.0), "acceptance_radius": 0.0}, "path.acceptance_radius"),
+    ({"north": (0.0, float("nan")), "east": (0.0, 0.0)}, "path.north[1]"),
+    ({"north": "0, 1", "east": (0.0, 0.0)}, "path.north"),
+    ({"north": (0.0, 1.0), "east": (0.0, 0.0), "finish": "yes"}, "path.finish"),
+    ({"north": tuple(range(65)), "east": (0.0,) * 65}, "path.north"),
+])
+def test_a_bad_path_is_named(kwargs, field):
+    with pytest.raises(ConfigError) as info:
+        WaypointPath(**kwargs)
+    assert info.value.field == field
+
+
+@pytest.mark.parametrize("settings, field", [
+    (["guidance.law=\"pure-pursuit\""], "guidance.law"), (["guidance.heading=\"bang\""], "guidance.heading"),
+    (["guidance.lookahead=0"], "guidance.lookahead"), (["guidance.gains.k_x=1"], "guidance.gains.k_x"),
+    (["guidance.gains.max_pitch=2"], "guidance.gains.max_pitch"), (["guidance.path.up=[1]"], "guidance.path.up"),
+    (["autopilot.speed=1.5"], "guidance"), (["guidance.wind=1"], "guidance.wind"),
+])
+def test_bad_guidance_settings_are_named(settings, field):
+    with pytest.raises(ConfigError) as info:
+        load_scenario6("remus-line-los", settings=settings)
+    assert info.value.field == field
+
+
+def test_a_guidance_table_needs_its_path():
+    with pytest.raises(ConfigError) as info:
+        scenario6_from_dict({"dof": 6, "guidance": {"law": "los"}})
+    assert info.value.field == "guidance.path"
+
+
+def test_a_path_following_scenario_round_trips():
+    import tomllib
+
+    s = load_scenario6("remus-waypoints-3d", settings=["guidance.heading=\"smc\"", "guidance.gains.k_zi=0.001"])
+    assert scenario6_from_dict(tomllib.loads(scenario6_to_toml(s))) == s
+    assert s.guidance.gains["k_zi"] == 0.001 and s.guidance.gains["k_u"] == PATH_GAINS["k_u"]
+
+
+def test_simulate_writes_the_errors_metrics_and_path_figures(tmp_path, capsys):
+    out = tmp_path / "line"
+    assert main(["simulate", "remus-line-alos", "--out", str(out), "--set", "duration=120"]) == 0
+    text = capsys.readouterr().out
+    assert "cross-track" in text and "ALOS" in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["figures"]) == {"trajectory_2d.png", "states.png", "inputs.png", "path.png",
+                                       "cross_track.png"}
+    assert all(v == "written" for v in summary["figures"].values())
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    for column in ("cross_track_error", "along_track_error", "crab_angle_estimate", "psi_d", "leg"):
+        assert column in header
+    metrics = summary["path_following"]
+    assert metrics["cross_track_max"] >= metrics["cross_track_steady"] >= 0.0 and metrics["mission_time"] is None
+    data = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
+    crab = crab_angle(data[:, 1:13])
+    assert crab[-1] == pytest.approx(data[-1, header.index("crab_angle_estimate")], abs=0.01)  # converging at 120 s
+    assert PATH_LAW["path"] == 0 and PATH["size"] > 0
