@@ -49,6 +49,7 @@ COMMANDS: dict[str, str] = {
     "analyze": ".analyze",
     "sweep": ".sweep",
     "compare-models": ".compare_models",
+    "compare": ".compare",
 }
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from auvsim.analysis.compare_models import DRIFT_NAMES, ModelComparison
 from auvsim.core.errors import ConfigError
 
-__all__ = ["COMPARISON_FILES", "write_comparison", "comparison_figure"]
+__all__ = ["COMPARISON_FILES", "write_comparison", "comparison_figure", "prepare_flat_directory"]
 
 COMPARISON_FILES = ("comparison.csv", "comparison.png")
 
@@ -70,14 +70,13 @@ def comparison_figure(runs: Sequence[ModelComparison]):
     return fig
 
 
-def write_comparison(runs: Sequence[ModelComparison], out_dir: str | Path, *, force: bool = False,
-                     figure: bool = True) -> list[Path]:
-    """Write ``comparison.csv`` and (unless ``figure`` is False) ``comparison.png``; return the paths."""
+def prepare_flat_directory(out_dir: str | Path, names: Sequence[str], *, force: bool = False) -> Path:
+    """The directory ``out_dir``, created if missing; refused when it holds files other than ``names``, unless ``force``."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"{out}: not a directory", field="out")
     if out.is_dir() and not force:
-        foreign = sorted(p.name for p in out.iterdir() if p.name not in COMPARISON_FILES)
+        foreign = sorted(p.name for p in out.iterdir() if p.name not in names)
         if foreign:
             raise ConfigError(f"{out} holds files auvsim did not write ({', '.join(foreign[:3])}); choose another "
                               "--out or pass --force to write beside them", field="out")
@@ -85,6 +84,13 @@ def write_comparison(runs: Sequence[ModelComparison], out_dir: str | Path, *, fo
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"{out}: cannot create: {exc.strerror or exc}", field="out") from None
+    return out
+
+
+def write_comparison(runs: Sequence[ModelComparison], out_dir: str | Path, *, force: bool = False,
+                     figure: bool = True) -> list[Path]:
+    """Write ``comparison.csv`` and (unless ``figure`` is False) ``comparison.png``; return the paths."""
+    out = prepare_flat_directory(out_dir, COMPARISON_FILES, force=force)
     written = [out / COMPARISON_FILES[0]]
     _write_atomic(written[0], _csv(runs))
     if figure:
