@@ -383,3 +383,75 @@ def test_reset_refuses_bad_arguments_by_name(kwargs, field, error):
     with pytest.raises(error) as info:
         env.reset(**kwargs)
     assert info.value.field == field
+
+
+# -- any actuation split, and the 6-DOF torpedo's path-following environment (issue 13) ------------------
+@pytest.mark.parametrize("split", [("u", "r"), ("u",), ("r",), ("u", "w", "r"), ("v", "w")])
+def test_every_actuation_split_resets_steps_and_passes_check_env(split):
+    env = gymnasium.make(ENV_ID, actuated=split, time_limit=2.0).unwrapped  # ("u", "r") crashed at reset
+    obs, _ = env.reset(seed=1)
+    assert env.action_space.shape == (len(split),) and obs.shape == (13,)
+    a = np.full(len(split), 0.5, dtype=np.float32)
+    _, _, _, _, info = env.step(a)
+    np.testing.assert_allclose(info["tau"], 0.5 * env.tau_max)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env)
+    assert [str(w.message) for w in caught] == []
+
+
+def test_the_torpedo_environment_passes_check_env_and_steps_its_actuators():
+    from auvsim.envs import ENV_ID6, PathFollowingEnv6
+    from auvsim.simulation.six_dof import LinearFeedback6, simulate6
+    from auvsim.vehicles.model6 import model6
+
+    env = gymnasium.make(ENV_ID6, time_limit=20.0).unwrapped
+    assert isinstance(env, PathFollowingEnv6)
+    assert env.observation_names[:2] == ("cross_track_error", "vertical_track_error")
+    assert env.observation_names[-3:] == ("propeller", "rudder", "stern_planes")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env, skip_render_check=True)
+    assert [str(w.message) for w in caught] == []
+    obs, info = env.reset(seed=4)
+    assert abs(obs[0]) <= env.position_spread and info["leg"] == 0
+    x0, a0 = env._x.copy(), env._a.copy()
+    action = np.array([1.0, -1.0, 0.0], dtype=np.float32)  # full shaft speed, full rudder one way, planes centred
+    obs, reward, terminated, truncated, info = env.step(action)
+    lo, hi = env._lo, env._hi
+    np.testing.assert_allclose(info["commands"], [hi[0], lo[1], 0.5 * (lo[2] + hi[2])])
+    # one step is the 6-DOF run with those commands held: the same run, made directly
+    s = env.scenario
+    direct = simulate6(model6(s.trimmed_vehicle()), x0, 0.1, s.dt, LinearFeedback6(tau0=(*info["commands"], 0, 0, 0)),
+                       current=s.current, actuators=s.actuators(), a0=a0, commands="direct")
+    np.testing.assert_array_equal(env._x, direct.x[-1])
+    assert obs[0] == pytest.approx(info["cross_track_error"], rel=1e-6) and not terminated
+    assert reward < 0 and obs[-2] < obs[-1]  # the rudder is on its way to -1 of its range
+
+
+def test_the_torpedo_environment_is_reproducible_and_refuses_bad_input():
+    from auvsim.envs import PathFollowingEnv6
+
+    def episode(seed):
+        env = PathFollowingEnv6(time_limit=3.0)
+        env.action_space.seed(3)
+        out = [env.reset(seed=seed)[0]]
+        for _ in range(10):
+            out.append(env.step(env.action_space.sample())[0])
+        return np.array(out)
+
+    np.testing.assert_array_equal(episode(5), episode(5))
+    assert not np.array_equal(episode(5), episode(6))
+    env = PathFollowingEnv6(time_limit=3.0)
+    with pytest.raises(RuntimeError):
+        env.step(np.zeros(3))
+    env.reset(seed=0)
+    with pytest.raises(ConfigError) as info:
+        env.step(np.zeros(2))
+    assert info.value.field == "action"
+    with pytest.raises(ConfigError) as info:
+        PathFollowingEnv6("remus-turn")
+    assert info.value.field == "scenario"
+    with pytest.raises(ConfigError) as info:
+        PathFollowingEnv6(control_period=0.015)
+    assert info.value.field == "control_period"

@@ -66,7 +66,7 @@ import numpy as np
 from gymnasium import spaces
 
 from auvsim.core.config import as_float, as_vector, check_keys
-from auvsim.control import ComputedTorque
+from auvsim.control import CallableController
 from auvsim.environment.currents import ConstantCurrent, NoCurrent
 from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.simulation.limits import MAX_STEPS
@@ -126,6 +126,11 @@ def _weights(value) -> RewardWeights:
         return RewardWeights(**value)
     raise ConfigTypeError(f"reward_weights must be a RewardWeights or a table, got {value!r}",
                           field="reward_weights")
+
+
+def _agent_acts(t, eta, nu, ref):
+    """The environment's stand-in controller: the agent acts, so it is never called."""
+    raise RuntimeError("TrackingEnv's stand-in controller was called: the agent's action is the force")
 
 
 def _step_path(s: Scenario):
@@ -241,8 +246,9 @@ class TrackingEnv(gym.Env):
         s = load_scenario(scenario)
         changes = {k: v for k, v in (("vehicle", vehicle), ("trajectory", trajectory), ("actuated", actuated))
                    if v is not None}
-        # the scenario's controller is not used: a cheap built-in stands in for it
-        self.scenario = s.replace(controller=ComputedTorque(), **changes)
+        # the scenario's controller is not used (the agent's action is the force): a callable that is never
+        # called stands in for it, since it accepts every actuation split (a built-in law needs its own)
+        self.scenario = s.replace(controller=CallableController(_agent_acts), **changes)
         s = self.scenario
         self.time_limit = s.duration if time_limit is None else as_float(time_limit, "time_limit", positive=True)
         self.control_period = as_float(control_period, "control_period", positive=True)
