@@ -212,3 +212,64 @@ def test_simulate_writes_the_errors_metrics_and_path_figures(tmp_path, capsys):
     crab = crab_angle(data[:, 1:13])
     assert crab[-1] == pytest.approx(data[-1, header.index("crab_angle_estimate")], abs=0.01)  # converging at 120 s
     assert PATH_LAW["path"] == 0 and PATH["size"] > 0
+
+
+def test_compare_runs_each_variant_into_one_table(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    args = ["compare", "remus-line-los", "--with", "duration=60", "--set", "guidance=los",
+            "--set", "guidance=ilos; guidance.kappa=0.5", "--out", str(out), "--no-figures"]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "guidance=ilos; guidance.kappa=0.5" in text and "cross_track_steady" in text
+    import csv
+
+    rows = list(csv.DictReader((out / "variants.csv").open()))
+    assert [r["variant"] for r in rows] == ["guidance=los", "guidance=ilos; guidance.kappa=0.5"]
+    direct = load_scenario6("remus-line-los", settings=["duration=60", "guidance.law=ilos", "guidance.kappa=0.5"])
+    m = path_metrics(direct.run(), direct.guidance)
+    assert float(rows[1]["cross_track_rmse"]) == m["cross_track_rmse"]  # the same run, written as repr
+    assert rows[0]["success"] == "true" and not (out / "variants.png").exists()
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["compare", "paper-circle-2d", "--set", "duration=1"], "6-DOF"),
+    (["compare", "remus-line-los", "--set", "guidance.law=pursuit"], "guidance.law"),
+    (["compare", "remus-line-los", "--set", " ; "], "at least one"),
+])
+def test_compare_refuses_bad_variants_before_running(args, fragment, capsys, tmp_path):
+    assert main([*args, "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and "Traceback" not in err and not (tmp_path / "c").exists()
+
+
+def test_a_sweep_over_the_current_lands_each_los_sample_on_its_offset(tmp_path):
+    """Only the current across the leg moves proportional LOS off it: Delta V_c sin(dir) / sqrt(U_r^2 - ...)."""
+    import pandas as pd
+
+    from auvsim.sweep import load_study, run_sweep
+
+    study, _ = load_study("remus-line-los", settings=["duration=200"], samples=6, seed=3,
+                          vary=["current.speed=uniform:0.1:0.5", "current.direction=uniform:0:3.1416"])
+    assert study.six_dof and study.nominal("current.speed") == pytest.approx(V_C)
+    outcome = run_sweep(study, tmp_path / "sweep", workers=1, figures=False)
+    samples = pd.read_parquet(tmp_path / "sweep" / "samples.parquet")
+    assert outcome.computed == 6 and outcome.summary["status"]["ok"] == 6
+    assert list(samples["status"]) == ["ok"] * 6
+    for _, row in samples.iterrows():
+        across = row["current.speed"] * math.sin(row["current.direction"])
+        assert row["cross_track_steady"] == pytest.approx(abs(los_offset(DELTA, across, U_R)), rel=1e-3)
+    # a sample is the scenario with the drawn current: the same run, made directly
+    s = study.sample_scenario(2)
+    assert s.current[0] == pytest.approx(samples["current.speed"][2] * math.cos(samples["current.direction"][2]))
+    assert path_metrics(s.run(), s.guidance)["cross_track_rmse"] == samples["cross_track_rmse"][2]
+
+
+def test_a_6dof_sweep_names_what_it_cannot_vary():
+    from auvsim.sweep import load_study
+
+    with pytest.raises(ConfigError) as info:
+        load_study("remus-line-los", samples=2, vary=["current.spead=uniform:0:1"])
+    assert info.value.field == "vary.current.spead" and "current.speed" in str(info.value)
+    with pytest.raises(ConfigError) as info:
+        load_study("remus-line-los", samples=2)  # a 6-DOF run draws nothing: every sample would be the same
+    assert info.value.field == "vary"

@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
         raise in_flags(exc, flags) from None
     out = Path(args.out) if args.out is not None else default_out_dir(f"{study.scenario.name}-sweep")
     chunk_size = args.chunk_size if args.chunk_size is not None else options.get("chunk_size")
-    for warning in study.scenario.warnings():
+    for warning in (study.scenario.warnings() if not study.six_dof else ()):
         _warn(warning)
     try:
         with SampleProgress(study.samples, desc=study.scenario.name, enabled=not args.quiet) as bar:

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from auvsim.sweep.sampling import STATUSES, metric_names
+from auvsim.sweep.sampling import STATUSES
 from auvsim.sweep.spec import Study
 
 __all__ = ["QUANTILES", "MAIN_METRICS", "MAX_PATHS", "summarize", "plot_sweep"]
@@ -38,6 +38,13 @@ MAIN_METRICS = MappingProxyType({
     "final_position_error": "final position error [m]",
     "settling_time": "settling time [s]",
     "control_energy": "control energy [N$^2$ s]",
+})
+#: Those of a 6-DOF sweep (a path-following scenario's; NaN panels for one without guidance).
+MAIN_METRICS6 = MappingProxyType({
+    "cross_track_rmse": "cross-track RMS [m]",
+    "cross_track_max": "largest cross-track error [m]",
+    "cross_track_steady": "steady cross-track error [m]",
+    "mission_time": "mission time [s]",
 })
 
 
@@ -59,7 +66,7 @@ def summarize(samples, study: Study, files: list[str] | tuple[str, ...] = (),
     from auvsim import __version__
 
     counts = {s: int((samples["status"] == s).sum()) for s in STATUSES}
-    known = metric_names(study.scenario.actuated)
+    known = study.metric_names()
     skip = {"sample", "seed", "status", "message", *study.names}
     names = [c for c in known if c in samples] + [c for c in samples if c not in skip and c not in known]
     metrics = {}
@@ -82,8 +89,9 @@ def summarize(samples, study: Study, files: list[str] | tuple[str, ...] = (),
     }
 
 
-def _envelope(ax, paths, ok: np.ndarray) -> None:
-    """Median, 5-95 % and min-max of the position error over time, across the ok samples."""
+def _envelope(ax, paths, ok: np.ndarray, label: str = "position error [m]") -> None:
+    """Median, 5-95 % and min-max of the position error (6-DOF: the cross-track error) over time, across the ok
+    samples."""
     t_all = [np.asarray(t, float) for t, good in zip(paths["t"], ok) if good and len(t)]
     if not t_all:
         ax.text(0.5, 0.5, "no completed sample", ha="center", va="center", transform=ax.transAxes)
@@ -100,7 +108,7 @@ def _envelope(ax, paths, ok: np.ndarray) -> None:
     ax.fill_between(grid, q05, q95, color="tab:blue", alpha=0.35, linewidth=0, label="5-95 %")
     ax.plot(grid, q50, color="tab:blue", linewidth=1.5, label="median")
     ax.set_xlabel("time t [s]")
-    ax.set_ylabel("position error [m]")
+    ax.set_ylabel(label)
     ax.set_title("tracking error envelope")
     ax.legend(loc="upper right")
 
@@ -118,8 +126,13 @@ def _paths(ax, paths, ok: np.ndarray, study: Study) -> None:
         ax.add_collection(LineCollection(lines, colors="tab:blue", alpha=min(1.0, max(0.05, 8.0 / len(lines))),
                                          linewidths=0.8, label=f"{len(lines)} of {int(ok.sum())} ok paths"))
     s = study.scenario
-    eta_d = s.trajectory.evaluate(np.linspace(0.0, s.duration, 800))[0]
-    ax.plot(eta_d[:, 0], eta_d[:, 1], **{**DESIRED_STYLE, "label": "nominal desired path"})
+    if study.six_dof:  # the path's waypoints, if it has guidance
+        if s.guidance is not None:
+            wp = s.guidance.path.waypoints
+            ax.plot(wp[:, 0], wp[:, 1], **{**DESIRED_STYLE, "label": "path"})
+    else:
+        eta_d = s.trajectory.evaluate(np.linspace(0.0, s.duration, 800))[0]
+        ax.plot(eta_d[:, 0], eta_d[:, 1], **{**DESIRED_STYLE, "label": "nominal desired path"})
     ax.autoscale_view()
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
@@ -151,8 +164,9 @@ def plot_sweep(samples, paths, study: Study):
     axes = fig.subplots(2, 3)
     ok = (samples["status"] == "ok").to_numpy()
     _paths(axes[0, 0], paths, ok, study)
-    _envelope(axes[0, 1], paths, ok)
-    for ax, (name, label) in zip([axes[0, 2], *axes[1]], MAIN_METRICS.items()):
+    _envelope(axes[0, 1], paths, ok, "cross-track error [m]" if study.six_dof else "position error [m]")
+    main = MAIN_METRICS6 if study.six_dof else MAIN_METRICS
+    for ax, (name, label) in zip([axes[0, 2], *axes[1]], main.items()):
         _histogram(ax, samples, name, label)
     for ax in axes.flat:
         ax.grid(True, alpha=0.4)

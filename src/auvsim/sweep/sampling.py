@@ -107,6 +107,28 @@ def _row(index: int, seed: int, draws: Mapping[str, float], metrics: list[str],
     return row
 
 
+def _row6(index: int, study: Study, metrics: list[str]) -> dict[str, Any]:
+    """The row of sample ``index`` of a 6-DOF study: a run that cannot be built or fails is an error row."""
+    from auvsim.sweep.six_dof import run_sample6
+
+    draws = study.draws(index)
+    row: dict[str, Any] = {"sample": index, "seed": study.sample_seed(index), **draws}
+    try:
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            status, message, values, path = run_sample6(study.sample_scenario(index, draws), PATH_POINTS)
+    except KernelBuildError:  # not the sample's fault: the chunk fails, loudly
+        raise
+    except Exception as exc:  # noqa: BLE001 - a failing sample is a row, never a crashed study
+        row.update({m: math.nan for m in metrics})
+        empty = np.zeros(0, dtype=np.float32)
+        row.update(status="error", message=_one_line(exc), **{c: empty for c in PATH_COLUMNS})
+        return row
+    row.update({m: float(values.get(m, math.nan)) for m in metrics})
+    row.update(status=status, message=message, **path)
+    return row
+
+
 def run_samples(identity: Mapping[str, Any], indices: Sequence[int]) -> list[dict[str, Any]]:
     """Rows of the samples ``indices`` of the study with :meth:`Study.identity` ``identity``.
 
@@ -115,7 +137,9 @@ def run_samples(identity: Mapping[str, Any], indices: Sequence[int]) -> list[dic
     The rows do not depend on which other samples share the call.
     """
     study = Study.from_identity(identity)
-    metrics = metric_names(study.scenario.actuated)
+    metrics = study.metric_names()
+    if study.six_dof:
+        return [_row6(int(i), study, metrics) for i in indices]
     prepared: list[tuple[int, dict[str, float], Scenario | BaseException]] = []
     for i in indices:
         draws = study.draws(int(i))

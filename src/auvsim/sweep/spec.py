@@ -27,6 +27,8 @@ from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.simulation.scenario import Scenario, scenario_from_dict, scenario_to_dict
 from auvsim.sweep.distributions import Variation, _coerce_variations
 from auvsim.sweep.parameters import VEHICLE_PARAMETERS, _canonical_name, _resolve, sweep_parameters
+from auvsim.sweep.six_dof import (metric_names6, sample_scenario6, scenario6_from_identity, scenario6_identity,
+                                  sweep_parameters6)
 
 __all__ = [
     "SWEEP_KEYS",
@@ -99,8 +101,9 @@ class Study:
 
     Attributes
     ----------
-    scenario : Scenario
-        The nominal scenario (after ``--set``).
+    scenario : Scenario or Scenario6
+        The nominal scenario (after ``--set``); a 6-DOF one varies the names of
+        :func:`auvsim.sweep.six_dof.sweep_parameters6`.
     variations : tuple of Variation
         What is drawn, in this order, for every sample; also accepts
         ``"NAME=DIST"`` strings or a ``{NAME: DIST}`` mapping.  Each name at
@@ -114,30 +117,45 @@ class Study:
         and runs with scenario seed :func:`sample_seed` ``(S, i)``.
     """
 
-    scenario: Scenario
+    scenario: Any
     variations: tuple[Variation, ...] = ()
     samples: int = 1
     seed: int = 0
     _nominal: Mapping[str, float | None] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.scenario, Scenario):
-            raise ConfigTypeError(f"scenario must be a Scenario, got {type(self.scenario).__name__}",
+        from auvsim.simulation.scenario6 import Scenario6
+
+        if not isinstance(self.scenario, (Scenario, Scenario6)):
+            raise ConfigTypeError(f"scenario must be a Scenario or a Scenario6, got {type(self.scenario).__name__}",
                                   field="scenario")
         object.__setattr__(self, "samples", _check_samples(self.samples))
         object.__setattr__(self, "seed", _check_count(self.seed, "seed", 0))
-        parameters = sweep_parameters(self.scenario)
+        parameters = sweep_parameters6(self.scenario) if self.six_dof else sweep_parameters(self.scenario)
         variations = tuple(_resolve(v, parameters) for v in _coerce_variations(self.variations))
         names = [v.name for v in variations]
         repeated = sorted({n for n in names if names.count(n) > 1})
         if repeated:
             raise ConfigError(f"vary.{repeated[0]}: varied more than once", field=f"vary.{repeated[0]}")
-        if not variations and not _draws_from_seed(self.scenario):
+        if not variations and (self.six_dof or not _draws_from_seed(self.scenario)):
             raise ConfigError(
                 f"nothing is varied and scenario '{self.scenario.name}' has no random disturbance or current, "
                 f"so every sample would be the same run: give --vary NAME=DIST", field="vary")
         object.__setattr__(self, "variations", variations)
         object.__setattr__(self, "_nominal", MappingProxyType(parameters))
+
+    @property
+    def six_dof(self) -> bool:
+        """True for a study of a 6-DOF scenario."""
+        return not isinstance(self.scenario, Scenario)
+
+    def metric_names(self) -> list[str]:
+        """The metric columns of a sample, in order."""
+        if self.six_dof:
+            return metric_names6(self.scenario)
+        from auvsim.sweep.sampling import metric_names
+
+        return metric_names(self.scenario.actuated)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -153,7 +171,8 @@ class Study:
         """Plain JSON data that defines the results: scenario, variations, N, S."""
         return {
             "format": IDENTITY_FORMAT,
-            "scenario": json.loads(json.dumps(scenario_to_dict(self.scenario))),
+            "scenario": (scenario6_identity(self.scenario) if self.six_dof
+                         else json.loads(json.dumps(scenario_to_dict(self.scenario)))),
             "vary": [str(v) for v in self.variations],
             "samples": self.samples,
             "seed": self.seed,
@@ -172,7 +191,10 @@ class Study:
         if data["format"] != IDENTITY_FORMAT:
             raise ConfigError(f"sweep identity format {data['format']!r} is not {IDENTITY_FORMAT}",
                               field="format")
-        scenario = scenario_from_dict(data["scenario"], source="sweep identity")
+        if isinstance(data["scenario"], Mapping) and data["scenario"].get("dof") == 6:
+            scenario = scenario6_from_identity(data["scenario"])
+        else:
+            scenario = scenario_from_dict(data["scenario"], source="sweep identity")
         return cls(scenario, tuple(data["vary"]), data["samples"], data["seed"])
 
     # -- samples --------------------------------------------------------------------------
@@ -198,6 +220,8 @@ class Study:
             When a drawn value is invalid (a negative mass...).
         """
         values = self.draws(index) if draws is None else draws
+        if self.six_dof:  # no seed: a 6-DOF run draws nothing
+            return sample_scenario6(self.scenario, values)
         plant: dict[str, float] = {}
         settings: dict[str, Any] = {}
         for name, value in values.items():
@@ -286,14 +310,17 @@ def load_study(
     (Study, dict)
         The study, and the table's remaining options (``chunk_size``).
     """
-    from auvsim.simulation.scenario6 import is_scenario6
+    from auvsim.simulation.scenario6 import Scenario6, is_scenario6, load_scenario6
 
-    if is_scenario6(source):
-        raise ConfigError(f"'{source}' is a 6-DOF scenario: `auvsim sweep` takes 4-DOF ones (auvsim simulate, "
-                          "show and compare-models take 6-DOF scenarios)", field="scenario")
-    scenario, table = _read_scenario_file(source)
-    if settings:
-        scenario = scenario.with_settings(settings)
+    if isinstance(source, Scenario6) or is_scenario6(source):
+        if isinstance(settings, Mapping):
+            settings = [f"{k}={json.dumps(v)}" for k, v in settings.items()]
+        scenario = source if isinstance(source, Scenario6) else load_scenario6(source, settings=list(settings))
+        table: dict[str, Any] = {}
+    else:
+        scenario, table = _read_scenario_file(source)
+        if settings:
+            scenario = scenario.with_settings(settings)
     merged = _by_name(_coerce_variations(table.get("vary", ())), f"{source}: [sweep] vary")
     for key, v in _by_name(_coerce_variations(list(vary)), "--vary").items():
         merged[key] = v  # replaces the table's entry in place, or is appended

@@ -47,7 +47,7 @@ import numpy as np
 
 from auvsim.core.errors import ConfigError
 from auvsim.io.outdir import unwritable
-from auvsim.sweep.sampling import PATH_COLUMNS, metric_names
+from auvsim.sweep.sampling import PATH_COLUMNS
 from auvsim.sweep.spec import Study
 
 __all__ = [
@@ -366,7 +366,7 @@ def commit_part(out: str | Path, rows: Sequence[Mapping[str, Any]], *, fingerpri
 
 def _column_order(study: Study, present: Iterable[str]) -> list[str]:
     """``sample``, ``seed``, drawn values, metrics (known order, then others sorted), status, message."""
-    known = ["sample", "seed", *study.names, *metric_names(study.scenario.actuated)]
+    known = ["sample", "seed", *study.names, *study.metric_names()]
     present = list(present)
     extra = sorted(c for c in present if c not in known and c not in _TEXT_COLUMNS and c not in PATH_COLUMNS)
     return [c for c in known if c in present] + extra + list(_TEXT_COLUMNS)
