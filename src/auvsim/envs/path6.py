@@ -147,12 +147,13 @@ class PathFollowingEnv6(gym.Env):
                               field="options")
         super().reset(seed=None if seed is None else int(seed))
         s = self.scenario
-        x = np.array(s.x0, dtype=float)
-        _, _, _, pi_h, _, _, _ = leg_errors(self._path, 0, 0, x[0], x[1], x[2])
+        x0 = list(s.x0)
+        _, _, _, pi_h, _, _, _ = leg_errors(self._path, 0, 0, x0[0], x0[1], x0[2])
         offset = float(self.np_random.uniform(-self.position_spread, self.position_spread))
-        x[0] -= offset * math.sin(pi_h)  # across the first leg
-        x[1] += offset * math.cos(pi_h)
-        x[5] += float(self.np_random.uniform(-self.heading_spread, self.heading_spread))
+        x0[0] -= offset * math.sin(pi_h)  # across the first leg
+        x0[1] += offset * math.cos(pi_h)
+        x0[5] += float(self.np_random.uniform(-self.heading_spread, self.heading_spread))
+        x = s.replace(x0=x0).start()  # moving with the water when the scenario says so
         self._x = x
         self._a = start_commands(s.law(self._vehicle), self.actuators, x, s.current, self._vehicle)
         self._leg = 0

@@ -13,6 +13,7 @@ buoyancy fed forward.  Files::
     record_every = 10
     actuation = "ideal"           # or "vehicle": the vehicle's own actuators (fins, propeller, thrusters)
     ballast = 0.0                 # N of trim weight added at the centre of gravity (B - W trims it neutral)
+    x0_through_water = false      # true: x0's u, v, w are through the water (the current is added at the start)
     [x0]                          # any of x y z phi theta psi u v w p q r (SI, radians)
     u = 1.5
     [autopilot]                   # speed [m/s], heading [rad], heading_rate [rad/s], depth [m], gains
@@ -60,7 +61,7 @@ from auvsim.guidance.los import WaypointPath
 from auvsim.simulation.settings import parse_setting
 from auvsim.simulation.six_dof import PATHS6, LinearFeedback6, PathFollowing6, Run6, commands_at, simulate6
 from auvsim.vehicles.body6 import Vehicle6, load_vehicle6, vehicle_to_toml6
-from auvsim.vehicles.model6 import STATE6_NAMES, _terms, hydrodynamic_forces, model6
+from auvsim.vehicles.model6 import STATE6_NAMES, J, _terms, hydrodynamic_forces, model6
 
 __all__ = ["Scenario6", "Autopilot6", "AUTOPILOT_GAINS", "ACTUATIONS6", "start_commands", "load_scenario6",
            "guidance_from_table",
@@ -72,7 +73,7 @@ __all__ = ["Scenario6", "Autopilot6", "AUTOPILOT_GAINS", "ACTUATIONS6", "start_c
 AUTOPILOT_GAINS = MappingProxyType({"k_u": 20.0, "k_psi": 100.0, "k_r": 40.0, "k_z": 30.0, "k_w": 40.0,
                                     "k_theta": 300.0, "k_q": 60.0, "k_z_theta": 0.0})
 TOP_KEYS = ("dof", "name", "description", "vehicle", "duration", "dt", "record_every", "path", "x0", "autopilot",
-            "current", "actuation", "ballast", "guidance")
+            "current", "actuation", "ballast", "guidance", "x0_through_water")
 #: Registry: actuation -> the actuators of the run, from the vehicle.  ``ideal``: none, the autopilot's
 #: forces act on the body as they are; ``vehicle``: the vehicle's own actuators, allocated the forces.
 ACTUATIONS6 = MappingProxyType({"ideal": lambda vehicle: (), "vehicle": lambda vehicle: vehicle.actuators})
@@ -146,6 +147,7 @@ class Scenario6:
     actuation: str = "ideal"
     ballast: float = 0.0
     guidance: PathFollowing6 | None = None
+    x0_through_water: bool = False
 
     def __post_init__(self):
         if not isinstance(self.vehicle, Vehicle6):
@@ -155,6 +157,9 @@ class Scenario6:
         object.__setattr__(self, "current", as_vector(self.current, "current.velocity", 3))
         if self.autopilot is not None and not isinstance(self.autopilot, Autopilot6):
             raise ConfigTypeError("autopilot must be an Autopilot6", field="autopilot")
+        if not isinstance(self.x0_through_water, bool):
+            raise ConfigTypeError(f"x0_through_water must be true or false, got {self.x0_through_water!r}",
+                                  field="x0_through_water")
         if self.guidance is not None and not isinstance(self.guidance, PathFollowing6):
             raise ConfigTypeError("guidance must be a PathFollowing6", field="guidance")
         if self.guidance is not None and self.autopilot is not None:
@@ -202,6 +207,14 @@ class Scenario6:
         """The actuators of the run (:data:`ACTUATIONS6`)."""
         return ACTUATIONS6[self.actuation](self.vehicle)
 
+    def start(self) -> np.ndarray:
+        """The initial state of the run: ``x0``, with the current's body-frame part added to u, v, w when
+        ``x0_through_water`` (so that the vehicle starts moving with the water, whatever the current)."""
+        x = np.array(self.x0, dtype=float)
+        if self.x0_through_water:
+            x[6:9] += J(x[:6])[:3, :3].T @ np.asarray(self.current)
+        return x
+
     def law(self, vehicle: Vehicle6 | None = None) -> LinearFeedback6 | PathFollowing6 | None:
         """The run's law: the guidance, or the autopilot's linear feedback for ``vehicle``, or none."""
         if self.guidance is not None:
@@ -219,8 +232,9 @@ class Scenario6:
         vehicle = self.trimmed_vehicle()
         law = self.law(vehicle)
         actuators = self.actuators()
-        a0 = start_commands(law, actuators, self.x0, self.current, vehicle) if actuators else None
-        return simulate6(model6(vehicle), self.x0, self.duration, self.dt, law, current=self.current,
+        x0 = self.start()
+        a0 = start_commands(law, actuators, x0, self.current, vehicle) if actuators else None
+        return simulate6(model6(vehicle), x0, self.duration, self.dt, law, current=self.current,
                          record_every=self.record_every, path=path or self.path, actuators=actuators, a0=a0)
 
 
@@ -303,7 +317,8 @@ def scenario6_from_dict(data: Mapping[str, Any], base: Path | None = None) -> Sc
                      autopilot=autopilot, current=current.get("velocity", (0.0, 0.0, 0.0)),
                      path=data.get("path", "compiled"), name=data.get("name", "scenario6"),
                      description=data.get("description", ""), actuation=data.get("actuation", "ideal"),
-                     ballast=data.get("ballast", 0.0), guidance=guidance)
+                     ballast=data.get("ballast", 0.0), guidance=guidance,
+                     x0_through_water=data.get("x0_through_water", False))
 
 
 def load_scenario6(name_or_path: str | Path, settings: Iterable[str] = ()) -> Scenario6:
@@ -352,6 +367,7 @@ def scenario6_to_toml(s: Scenario6) -> str:
     lines = ["dof = 6", f"name = {json.dumps(s.name)}", f"description = {json.dumps(s.description)}",
              f"duration = {s.duration!r}", f"dt = {s.dt!r}", f"record_every = {s.record_every}",
              f"path = {json.dumps(s.path)}", f"actuation = {json.dumps(s.actuation)}", f"ballast = {s.ballast!r}",
+             f"x0_through_water = {'true' if s.x0_through_water else 'false'}",
              "", "[x0]", *(f"{k} = {x!r}" for k, x in zip(STATE6_NAMES, s.x0)),
              "", "[current]", f"velocity = [{', '.join(repr(x) for x in s.current)}]"]
     if s.autopilot is not None:
