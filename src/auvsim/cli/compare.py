@@ -38,18 +38,21 @@ def run(args: argparse.Namespace) -> int:
     """Run the variants, print the table, write the files; return the exit code."""
     from pathlib import Path
 
-    from auvsim.analysis.variants6 import run_variants
+    from auvsim.analysis.variants6 import build_variants, run_variants
     from auvsim.cli import EXIT_DIVERGED, EXIT_OK, _check_out
     from auvsim.core.errors import ConfigError
-    from auvsim.io.variants6 import write_variants
+    from auvsim.io.comparison import prepare_flat_directory
+    from auvsim.io.variants6 import VARIANT_FILES, write_variants
     from auvsim.simulation.scenario6 import is_scenario6
 
     _check_out(args.out)
     if not is_scenario6(args.scenario):
         raise ConfigError(f"compare runs 6-DOF scenarios; '{args.scenario}' is not one (auvsim scenarios lists "
                           "them)", field="scenario")
-    variants = run_variants(args.scenario, args.variants, args.settings)
-    out = Path(args.out) if args.out is not None else Path(f"compare-{variants[0].scenario.name}")
+    built = build_variants(args.scenario, args.variants, args.settings)  # every variant checked before any runs
+    out = Path(args.out) if args.out is not None else Path(f"compare-{built[0][1].name}")
+    prepare_flat_directory(out, VARIANT_FILES, force=args.force)  # a refused folder costs no run
+    variants = run_variants(args.scenario, args.variants, args.settings, built=built)
     written = write_variants(variants, out, force=args.force, figure=not args.no_figures)
     columns = [c for c in COLUMNS if any(c in v.metrics for v in variants)]
     width = max(len("variant"), *(len(v.label) for v in variants))

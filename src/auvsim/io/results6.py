@@ -26,6 +26,7 @@ import numpy as np
 
 from auvsim.analysis.actuation6 import actuator_metrics
 from auvsim.analysis.guidance6 import crab_angle, path_metrics
+from auvsim.analysis.metrics6 import metrics6
 from auvsim.io.figures import FigureError, _reason
 from auvsim.io.outdir import SUMMARY_FILE, TIMESERIES_FILE, _plan, _put_data_in_place, _replace_file, _tidy
 from auvsim.simulation.scenario6 import Scenario6, scenario6_to_toml
@@ -60,19 +61,6 @@ def timeseries6_csv(run: Run6) -> str:
         parts.append(run.law_signals)
     rows = np.column_stack(parts)
     return ",".join(columns) + "\n" + "".join(",".join(repr(float(x)) for x in row) + "\n" for row in rows)
-
-
-def metrics6(run: Run6) -> dict[str, float]:
-    """Final position and speed, largest roll and pitch, final heading rate, largest shortfall of the force.
-
-    ``max_force_shortfall`` is the largest ``|tau_demand - tau|`` over the rows and samples [N or N m]:
-    0 without actuators; with them, what saturation, lags and unserved rows cost.
-    """
-    x = run.x
-    return {"final_x": float(x[-1, 0]), "final_y": float(x[-1, 1]), "final_z": float(x[-1, 2]),
-            "final_speed": float(np.linalg.norm(x[-1, 6:9])), "max_abs_roll": float(np.abs(x[:, 3]).max()),
-            "max_abs_pitch": float(np.abs(x[:, 4]).max()), "final_r": float(x[-1, 11]),
-            "max_force_shortfall": float(np.abs(run.tau_demand - run.tau).max())}
 
 
 def summary6_dict(run: Run6, scenario: Scenario6, files, figures) -> dict:

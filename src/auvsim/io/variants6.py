@@ -84,4 +84,6 @@ def write_variants(variants: Sequence, out_dir: str | Path, *, force: bool = Fal
         FigureCanvasAgg(variants_figure(variants)).print_png(buffer)
         written.append(out / VARIANT_FILES[1])
         _write_atomic(written[1], buffer.getvalue())
+    else:  # an earlier comparison's figure would not be this table's
+        (out / VARIANT_FILES[1]).unlink(missing_ok=True)
     return written

@@ -27,11 +27,11 @@ from typing import Any
 import numpy as np
 
 from auvsim.core.errors import KernelBuildError
-from auvsim.simulation.metrics import compute_metrics, position_error
+from auvsim.simulation.metrics import position_error
 from auvsim.simulation.result import SimulationResult
 from auvsim.simulation.scenario import Scenario
 from auvsim.simulation.simulator import simulate, simulate_batch
-from auvsim.sweep.spec import Study
+from auvsim.sweep.spec import Study, metric_names
 
 __all__ = ["STATUSES", "PATH_POINTS", "PATH_COLUMNS", "metric_names", "run_samples", "decimate"]
 
@@ -41,12 +41,6 @@ STATUSES = ("ok", "diverged", "error")
 PATH_POINTS = 200
 #: Path columns of a part file: time [s], x, y [m] and position error [m] on the path grid.
 PATH_COLUMNS = ("path_t", "path_x", "path_y", "path_error")
-
-
-def metric_names(actuated: tuple[str, ...]) -> list[str]:
-    """Names of the metrics of a run with the split ``actuated``, in :func:`compute_metrics` order."""
-    zeros = np.zeros((2, 4))
-    return list(compute_metrics(np.array([0.0, 1.0]), zeros, zeros, zeros, zeros, actuated))
 
 
 def decimate(result: SimulationResult, points: int = PATH_POINTS) -> dict[str, np.ndarray]:

@@ -12,7 +12,7 @@ Names that can be varied (:func:`sweep_parameters6`)
   ``autopilot.gains.<gain>``;
 * the vehicle's scalars: ``W``, ``B`` [N], ``m`` [kg].
 
-A sample's row holds the 6-DOF metrics (:func:`auvsim.io.results6.metrics6`) and, with guidance,
+A sample's row holds the 6-DOF metrics (:func:`auvsim.analysis.metrics6.metrics6`) and, with guidance,
 the path metrics (:func:`auvsim.analysis.guidance6.path_metrics`); its stored path is the x-y track
 with the cross-track error as its error (NaN without guidance).
 """
@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from auvsim.analysis.metrics6 import scenario_metrics6
 from auvsim.core.errors import ConfigError
 from auvsim.simulation.scenario6 import Scenario6, _set, scenario6_from_dict, scenario6_to_toml
 from auvsim.vehicles.model6 import STATE6_NAMES
@@ -97,23 +98,13 @@ def scenario6_from_identity(data: dict[str, Any]) -> Scenario6:
 
 def metric_names6(s: Scenario6) -> list[str]:
     """The metric columns of a sample of ``s``, in order: those of a one-step run of it (no list kept apart)."""
-    return list(_metrics(s.replace(duration=s.dt), s.replace(duration=s.dt).run()))
-
-
-def _metrics(s: Scenario6, run) -> dict[str, float]:
-    from auvsim.analysis.guidance6 import path_metrics
-    from auvsim.io.results6 import metrics6
-
-    metrics = metrics6(run)
-    if s.guidance is not None:
-        metrics.update(path_metrics(run, s.guidance))
-    return metrics
+    return list(scenario_metrics6(s.replace(duration=s.dt).run(), s))
 
 
 def run_sample6(s: Scenario6, points: int) -> tuple[str, str, dict[str, float], dict[str, np.ndarray]]:
     """Run ``s``: its status (``ok`` or ``diverged``), message, metrics and path on ``points`` times."""
     run = s.run()
-    metrics = _metrics(s, run)
+    metrics = scenario_metrics6(run, s)
     grid = np.linspace(0.0, s.duration, points)
     inside = grid <= run.t[-1] * (1.0 + 1e-12)
     error = (np.abs(run.signal("cross_track_error")) if s.guidance is not None else np.full(run.t.size, np.nan))

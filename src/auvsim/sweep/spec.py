@@ -24,6 +24,7 @@ import numpy as np
 
 from auvsim.core.config import check_keys, read_toml, resolve_preset
 from auvsim.core.errors import ConfigError, ConfigTypeError
+from auvsim.simulation.metrics import compute_metrics
 from auvsim.simulation.scenario import Scenario, scenario_from_dict, scenario_to_dict
 from auvsim.sweep.distributions import Variation, _coerce_variations
 from auvsim.sweep.parameters import VEHICLE_PARAMETERS, _canonical_name, _resolve, sweep_parameters
@@ -35,6 +36,7 @@ __all__ = [
     "MAX_SAMPLES",
     "Study",
     "sample_seed",
+    "metric_names",
     "load_study",
 ]
 
@@ -82,6 +84,12 @@ def _draws_from_seed(scenario: Scenario) -> bool:
     scenario.disturbance.realize(streams[0])
     scenario.current.realize(streams[1], 0.0)
     return [rng.bit_generator.state for rng in streams] != before
+
+
+def metric_names(actuated: tuple[str, ...]) -> list[str]:
+    """Names of the metrics of a 4-DOF run with the split ``actuated``, in :func:`compute_metrics` order."""
+    zeros = np.zeros((2, 4))
+    return list(compute_metrics(np.array([0.0, 1.0]), zeros, zeros, zeros, zeros, actuated))
 
 
 def sample_seed(seed: int, index: int) -> int:
@@ -153,8 +161,6 @@ class Study:
         """The metric columns of a sample, in order."""
         if self.six_dof:
             return metric_names6(self.scenario)
-        from auvsim.sweep.sampling import metric_names
-
         return metric_names(self.scenario.actuated)
 
     @property
