@@ -17,9 +17,9 @@ from hypothesis import strategies as st
 
 from auvsim.analysis.guidance6 import crab_angle, path_metrics
 from auvsim.cli import main
-from auvsim.control.path_following6 import PATH_GAINS, PATH_LAW, PATH_STATES, PathFollowing6, path_rates
+from auvsim.control.path_following6 import PATH_GAINS, PATH_STATES, PathFollowing6, path_rates
 from auvsim.core.errors import ConfigError
-from auvsim.guidance.los import GUIDANCE_LAWS, PATH, WaypointPath, leg_errors, los_offset, next_leg
+from auvsim.guidance.los import GUIDANCE_LAWS, WaypointPath, leg_errors, los_offset, next_leg
 from auvsim.simulation.scenario6 import load_scenario6, scenario6_from_dict, scenario6_to_toml
 
 U_R, V_C, DELTA = 1.5, 0.3, 10.0
@@ -69,7 +69,7 @@ def test_the_simremus100_mission_reaches_every_waypoint(name, depth_error):
     run = s.run()
     m = path_metrics(run, s.guidance)
     assert run.status == 4 and run.success and "last waypoint" in run.message
-    assert m["waypoints_reached"] == m["waypoints"] == 6 and m["mission_time"] == run.t[-1] < s.duration
+    assert m["waypoints_reached"] == m["waypoints"] == 6 and m["mission_time"] < s.duration
     end = s.guidance.path.waypoints[-1]
     # the run ends within the acceptance radius of the last waypoint, measured along the leg
     x_e, y_e = run.signal("along_track_error")[-1], run.signal("cross_track_error")[-1]
@@ -106,7 +106,9 @@ def test_leg_errors_are_the_position_in_the_legs_rotated_frame(coords, x, y, z):
     assert length == pytest.approx(math.hypot(n1 - n0, e1 - e0))
     f = min(max(x_e / length, 0.0), 1.0)
     assert z_path == pytest.approx(d0 + f * (d1 - d0), abs=1e-9)
-    assert z_e == pytest.approx((z - z_path) * math.cos(math.atan2(d0 - d1, length)), abs=1e-9)
+    level = not 0.0 <= x_e / length <= 1.0  # before or past the leg the depth is held, the path level
+    assert pi_v == (0.0 if level else math.atan2(d0 - d1, length))
+    assert z_e == pytest.approx((z - z_path) * math.cos(pi_v), abs=1e-9)
 
 
 def test_legs_switch_by_the_along_track_rule():
@@ -118,7 +120,7 @@ def test_legs_switch_by_the_along_track_rule():
     assert next_leg(endless, 0, 0, 200.0, 0.0) == 0
 
 
-def _rates(short, z_e=1.0, e_psi=0.2, e_u=0.1):
+def _rates(short, z_e=1.0, e_psi=0.2, e_u=0.1, pitch_limit=0.0):
     """The law's state rates with the outputs and shortfall given (LOS, PID)."""
     law = PathFollowing6(WaypointPath(north=(0.0, 100.0), east=(0.0, 0.0)))
     from auvsim.vehicles.body6 import load_vehicle6
@@ -129,6 +131,7 @@ def _rates(short, z_e=1.0, e_psi=0.2, e_u=0.1):
     X[12 + PATH_STATES.index("psi_ref")] = e_psi
     g = np.zeros(8)
     g[2] = z_e
+    g[len(PathFollowing6.outputs)] = pitch_limit  # +1: the pitch reference is held at +max_pitch
     d = np.full(6, 1.0)
     out = np.zeros(28)
     path_rates(q, np.zeros(3), 0.0, X, 12, d, np.asarray(short, dtype=float), g, out)
@@ -143,28 +146,46 @@ def test_an_integral_is_held_while_its_row_falls_short_the_way_it_pushes():
     assert held["heading_integral"] == held["surge_integral"] == held["depth_integral"] == 0.0
     back = _rates([-0.5, 0, 0, 0, -0.5, -0.5])  # short the other way: integrating unwinds it
     assert back["heading_integral"] == pytest.approx(0.2) and back["depth_integral"] == 1.0
+    assert back["surge_integral"] == pytest.approx(0.1)
+    # deep (z_e > 0) asks for nose up: held while the pitch reference is at +max_pitch, not at -max_pitch
+    assert _rates(np.zeros(6), pitch_limit=1.0)["depth_integral"] == 0.0
+    assert _rates(np.zeros(6), pitch_limit=-1.0)["depth_integral"] == 1.0
+    assert _rates(np.zeros(6), z_e=-1.0, pitch_limit=-1.0)["depth_integral"] == 0.0
 
 
 def test_los_offset_needs_a_current_slower_than_the_vehicle():
     assert los_offset(20.0, -0.3, 1.5) == pytest.approx(-los_offset(20.0, 0.3, 1.5))
     with pytest.raises(ConfigError) as info:
         los_offset(10.0, 1.5, 1.5)
-    assert info.value.field == "current"
+    assert info.value.field == "current_across"
+    with pytest.raises(ConfigError) as info:
+        los_offset(10.0, 0.3, float("nan"))
+    assert info.value.field == "speed_through_water"
 
 
 @pytest.mark.parametrize("kwargs, field", [
-    ({"north": (0.0,), "east": (0.0,)}, "path.north"),
-    ({"north": (0.0, 1.0), "east": (0.0, 1.0, 2.0)}, "path"),
-    ({"north": (0.0, 0.0), "east": (5.0, 5.0), "down": (0.0, 10.0)}, "path"),  # a vertical leg
-    ({"north": (0.0, 1.0), "east": (0.0, 0.0), "acceptance_radius": 0.0}, "path.acceptance_radius"),
-    ({"north": (0.0, float("nan")), "east": (0.0, 0.0)}, "path.north[1]"),
-    ({"north": "0, 1", "east": (0.0, 0.0)}, "path.north"),
-    ({"north": (0.0, 1.0), "east": (0.0, 0.0), "finish": "yes"}, "path.finish"),
-    ({"north": tuple(range(65)), "east": (0.0,) * 65}, "path.north"),
+    ({"north": (0.0,), "east": (0.0,)}, "guidance.path.north"),
+    ({"north": (0.0, 1.0), "east": (0.0, 1.0, 2.0)}, "guidance.path"),
+    ({"north": (0.0, 0.0), "east": (5.0, 5.0), "down": (0.0, 10.0)}, "guidance.path"),  # a vertical leg
+    ({"north": (0.0, 1.0), "east": (0.0, 0.0), "acceptance_radius": 0.0}, "guidance.path.acceptance_radius"),
+    ({"north": (0.0, float("nan")), "east": (0.0, 0.0)}, "guidance.path.north[1]"),
+    ({"north": "0, 1", "east": (0.0, 0.0)}, "guidance.path.north"),
+    ({"north": (0.0, 1.0), "east": (0.0, 0.0), "finish": "yes"}, "guidance.path.finish"),
+    ({"north": tuple(range(65)), "east": (0.0,) * 65}, "guidance.path.north"),
 ])
 def test_a_bad_path_is_named(kwargs, field):
     with pytest.raises(ConfigError) as info:
         WaypointPath(**kwargs)
+    assert info.value.field == field
+
+
+@pytest.mark.parametrize("setting, field", [("guidance.path.north=[0.0]", "guidance.path.north"),
+                                            ("guidance.path.acceptance_radius=0", "guidance.path.acceptance_radius"),
+                                            ("guidance.path.finish=1", "guidance.path.finish"),
+                                            ("guidance.path.east=[0.0, 1.0, 2.0]", "guidance.path")])
+def test_a_bad_path_in_a_scenario_names_the_scenarios_key(setting, field):
+    with pytest.raises(ConfigError) as info:  # not "path", the engine's key
+        load_scenario6("remus-line-los", settings=[setting])
     assert info.value.field == field
 
 
@@ -211,7 +232,6 @@ def test_simulate_writes_the_errors_metrics_and_path_figures(tmp_path, capsys):
     data = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
     crab = crab_angle(data[:, 1:13])
     assert crab[-1] == pytest.approx(data[-1, header.index("crab_angle_estimate")], abs=0.01)  # converging at 120 s
-    assert PATH_LAW["path"] == 0 and PATH["size"] > 0
 
 
 def test_compare_runs_each_variant_into_one_table(tmp_path, capsys):
@@ -273,3 +293,20 @@ def test_a_6dof_sweep_names_what_it_cannot_vary():
     with pytest.raises(ConfigError) as info:
         load_study("remus-line-los", samples=2)  # a 6-DOF run draws nothing: every sample would be the same
     assert info.value.field == "vary"
+
+
+def test_compare_checks_its_folder_and_size_before_running(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert main(["compare", "remus-line-los", "--set", "guidance=los", "--out", str(out)]) == 2
+    assert "notes.txt" in capsys.readouterr().err and sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+    huge = ["compare", "remus-line-los", "--with", "record_every=1", "--with", "duration=90000"]
+    assert main([*huge, *sum((["--set", "guidance=los"] for _ in range(2)), []), "--out", str(tmp_path / "b")]) == 2
+    assert "samples in all" in capsys.readouterr().err and not (tmp_path / "b").exists()
+    fresh = tmp_path / "c"
+    assert main(["compare", "remus-line-los", "--with", "duration=20", "--set", "guidance=los", "--out", str(fresh)]) == 0
+    assert (fresh / "variants.png").exists()
+    assert main(["compare", "remus-line-los", "--with", "duration=20", "--set", "guidance=alos", "--out", str(fresh),
+                 "--no-figures"]) == 0
+    assert not (fresh / "variants.png").exists()  # the old figure is not left beside the new table

@@ -1,4 +1,5 @@
-"""Autopilots of a 6-DOF torpedo: the heading laws (a registry), and the surge and depth loops.
+"""The heading autopilots of a 6-DOF torpedo (a registry); with the surge and depth loops of
+:mod:`auvsim.control.path_following6`, which combines them.
 
 Each loop turns a reference into a force or moment that the vehicle's actuators are then allocated
 (the propeller X, the rudder N, the stern planes M; :mod:`auvsim.simulation.integrate6`):
@@ -14,8 +15,9 @@ Each loop turns a reference into a force or moment that the vehicle's actuators 
     ``N = k_sigma sigma + K_sigma tanh(sigma / phi)`` (the boundary layer ``phi`` smooths the switch);
 
 - depth: an outer loop turning the vertical error ``z_e`` (positive deep) into a pitch reference,
-  ``theta_d = pi_v + atan(z_e / Delta_z) + k_zi int(z_e)`` within ``+-max_pitch``, and an inner loop
-  on pitch, ``M = k_theta (theta_d - theta) - k_q q``.
+  ``theta_d = pi_v + atan(z_e / Delta_z) + k_zi int(z_e)`` within ``+-max_pitch``, lagged and
+  rate-limited into ``theta_ref``, and an inner loop on pitch,
+  ``M = k_theta (theta_ref - theta) + k_q (theta_ref' - q)``.
 
 Every integral stops integrating while the limit it feeds is binding in the direction it pushes
 (conditional integration): the integrator of a loop whose actuator is saturated does not wind up.

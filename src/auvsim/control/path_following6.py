@@ -247,6 +247,7 @@ class PathFollowing6:
 
     states: ClassVar[tuple] = PATH_STATES
     outputs: ClassVar[tuple] = PATH_OUTPUTS
+    scratch: ClassVar[int] = 1  # slots of g past the outputs: the pitch reference's saturation
     law_kernel: ClassVar = staticmethod(path_law)
     rates_kernel: ClassVar = staticmethod(path_rates)
     step_kernel: ClassVar = staticmethod(path_step)

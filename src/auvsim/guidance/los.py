@@ -7,9 +7,10 @@ by the leg's azimuth ``pi_h = atan2(E_k+1 - E_k, N_k+1 - N_k)`` (Fossen 2021, Se
     x_e =  (N - N_k) cos(pi_h) + (E - E_k) sin(pi_h)     along-track distance from p_k
     y_e = -(N - N_k) sin(pi_h) + (E - E_k) cos(pi_h)     cross-track error (positive: right of the leg)
 
-The depth of the path along the leg is linear in ``x_e`` (held at the ends), its elevation
+The depth of the path along the leg is linear in ``x_e``, its elevation
 ``pi_v = atan2(-(D_k+1 - D_k), L_k)`` (positive: climbing) and the vertical error is
-``z_e = (z - z_path) cos(pi_v)`` (positive: below the path).
+``z_e = (z - z_path) cos(pi_v)`` (positive: below the path).  Before the leg's start and past its end
+the depth is held at the end's and the path is level there (``pi_v = 0``).
 
 The laws (registry :data:`GUIDANCE_LAWS`) give the desired heading from ``y_e`` and their own state
 ``s``, which the run integrates with the vehicle (``Delta``: lookahead distance [m]):
@@ -70,25 +71,28 @@ class WaypointPath:
             if name == "down" and value is None:
                 value = (0.0,) * len(columns[0])
             if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
-                raise ConfigTypeError(f"path.{name} must be a list of numbers [m], got {value!r}", field=f"path.{name}")
+                raise ConfigTypeError(f"guidance.path.{name} must be a list of numbers [m], got {value!r}",
+                                      field=f"guidance.path.{name}")
             if not 2 <= len(value) <= MAX_WAYPOINTS:
-                raise ConfigError(f"path.{name}: a path has 2 to {MAX_WAYPOINTS} waypoints, got {len(value)}",
-                                  field=f"path.{name}")
-            columns.append(tuple(as_float(x, f"path.{name}[{i}]", max_abs=1e7) for i, x in enumerate(value)))
+                raise ConfigError(f"guidance.path.{name}: a path has 2 to {MAX_WAYPOINTS} waypoints, got {len(value)}",
+                                  field=f"guidance.path.{name}")
+            columns.append(tuple(as_float(x, f"guidance.path.{name}[{i}]", max_abs=1e7) for i, x in enumerate(value)))
             object.__setattr__(self, name, columns[-1])
         if not len(columns[0]) == len(columns[1]) == len(columns[2]):
-            raise ConfigError(f"path: north, east and down must have as many waypoints, got "
-                              f"{len(columns[0])}, {len(columns[1])} and {len(columns[2])}", field="path")
+            raise ConfigError(f"guidance.path: north, east and down must have as many waypoints, got "
+                              f"{len(columns[0])}, {len(columns[1])} and {len(columns[2])}", field="guidance.path")
         object.__setattr__(self, "acceptance_radius",
-                           as_float(self.acceptance_radius, "path.acceptance_radius", positive=True, max_abs=1e6))
+                           as_float(self.acceptance_radius, "guidance.path.acceptance_radius", positive=True,
+                                    max_abs=1e6))
         if not isinstance(self.finish, bool):
-            raise ConfigTypeError(f"path.finish must be true or false, got {self.finish!r}", field="path.finish")
+            raise ConfigTypeError(f"guidance.path.finish must be true or false, got {self.finish!r}",
+                                  field="guidance.path.finish")
         wp = self.waypoints
         lengths = np.hypot(*np.diff(wp[:, :2], axis=0).T)
         for k, length in enumerate(lengths):
             if not length >= MIN_LEG:
-                raise ConfigError(f"path: leg {k} (waypoint {k} to {k + 1}) has no horizontal length; a leg must "
-                                  "move at least 1 mm north or east", field="path")
+                raise ConfigError(f"guidance.path: leg {k} (waypoint {k} to {k + 1}) has no horizontal length; a leg "
+                                  "must move at least 1 mm north or east", field="guidance.path")
 
     @property
     def waypoints(self) -> np.ndarray:
@@ -125,11 +129,13 @@ def leg_errors(q, o, k, x, y, z):
     x_e = (x - q[a]) * c + (y - q[a + 1]) * s
     y_e = -(x - q[a]) * s + (y - q[a + 1]) * c
     f = x_e / length
-    if f < 0.0:
+    pi_v = math.atan2(-dd, length)
+    if f < 0.0:  # before the leg or past its end the path's depth is held: level there
         f = 0.0
+        pi_v = 0.0
     elif f > 1.0:
         f = 1.0
-    pi_v = math.atan2(-dd, length)
+        pi_v = 0.0
     z_path = q[a + 2] + f * dd
     z_e = (z - z_path) * math.cos(pi_v)
     return x_e, y_e, z_e, pi_h, pi_v, length, z_path
@@ -237,7 +243,9 @@ def los_offset(lookahead: float, current_across: float, speed_through_water: flo
     ``y_e = Delta tan(asin(V_c / U_r))`` (docs/guidance.md).
     """
     lookahead = as_float(lookahead, "lookahead", positive=True)
-    if not abs(current_across) < abs(speed_through_water):
+    speed_through_water = as_float(speed_through_water, "speed_through_water", positive=True)
+    current_across = as_float(current_across, "current_across")
+    if not abs(current_across) < speed_through_water:
         raise ConfigError(f"a current of {current_across:g} m/s across the leg is not slower than the speed through "
-                          f"the water, {speed_through_water:g} m/s: no heading holds the leg", field="current")
+                          f"the water, {speed_through_water:g} m/s: no heading holds the leg", field="current_across")
     return lookahead * current_across / math.sqrt(speed_through_water ** 2 - current_across ** 2)

@@ -11,7 +11,7 @@ A law is a frozen configuration whose :meth:`pack` gives its float block ``q`` a
   complete.
 
 Kind ``i`` of the compiled dispatch is ``LAWS6[i]``; ``states`` and ``outputs`` name its states and
-recorded outputs.
+recorded outputs, ``scratch`` counts the slots of ``g`` it uses past its outputs.
 """
 
 from __future__ import annotations
@@ -90,6 +90,7 @@ class LinearFeedback6:
 
     states: ClassVar[tuple] = ()
     outputs: ClassVar[tuple] = ()
+    scratch: ClassVar[int] = 0
     law_kernel: ClassVar = staticmethod(_linear_law)
     rates_kernel: ClassVar = staticmethod(_no_rates)
     step_kernel: ClassVar = staticmethod(_no_step)
@@ -121,5 +122,5 @@ law_demand, law_rates, law_step = kernel(law_demand), kernel(law_rates), kernel(
 LAW_DISPATCH_SOURCES6 = (_SRC_LAW, _SRC_RATES, _SRC_STEP)
 
 for _cls in LAWS6:
-    if len(_cls.states) > MAX_LAW_STATES6 or len(_cls.outputs) > MAX_LAW_OUTPUTS6:
+    if len(_cls.states) > MAX_LAW_STATES6 or len(_cls.outputs) + _cls.scratch > MAX_LAW_OUTPUTS6:
         raise RuntimeError(f"{_cls.__name__} has more states or outputs than the engine has room for")
