@@ -45,10 +45,13 @@ from auvsim.vehicles.model6 import model6
 
 HERE = Path(__file__).resolve().parent
 C_SOURCE = HERE / "c" / "canonical.c"
+C_MISSION = HERE / "c" / "mission.c"
 BUILD = HERE / "build"
 #: (name, extra compiler flags); the ratio uses the first, a straightforward -O2 build.
 C_BUILDS = (("c", ["-O2"]), ("c-O3-native", ["-O3", "-march=native"]))
-FLOORS = {"ratio_to_c": 0.5, "batch_speedup": 1.5, "warm_end_to_end_seconds": 3.0}
+FLOORS = {"ratio_to_c": 0.5, "batch_speedup": 1.5, "warm_end_to_end_seconds": 3.0, "mission_ratio_to_c": 0.5}
+#: The mission: REMUS 100 through the SIMremus100 waypoints (ALOS, fins and propeller), until its last waypoint.
+MISSION = "remus-waypoints"
 
 
 def line(path: str, steps: int, seconds: float, x: float, y: float) -> str:
@@ -74,16 +77,16 @@ def write_case(s, path: Path) -> None:
     path.write_text(" ".join(repr(float(v)) for v in numbers) + "\n")
 
 
-def build_c() -> dict[str, Path]:
-    """Compile the C case with every flag set of C_BUILDS; {} when there is no C compiler."""
+def build_c(source: Path = C_SOURCE) -> dict[str, Path]:
+    """Compile the C case ``source`` with every flag set of C_BUILDS; {} when there is no C compiler."""
     cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
     if cc is None:
         return {}
     BUILD.mkdir(exist_ok=True)
     out = {}
     for name, flags in C_BUILDS:
-        exe = BUILD / f"canonical-{name}"
-        cmd = [cc, *flags, "-std=c99", "-o", str(exe), str(C_SOURCE), "-lm"]
+        exe = BUILD / f"{source.stem}-{name}"
+        cmd = [cc, *flags, "-std=c99", "-o", str(exe), str(source), "-lm"]
         done = subprocess.run(cmd, capture_output=True, text=True)
         if done.returncode != 0:
             print(f"# {' '.join(cmd)} failed: {done.stderr.strip()}")
@@ -124,6 +127,56 @@ def six_dof_case():
     return model6(load_vehicle6("remus100")), np.r_[np.zeros(6), 1.5, np.zeros(5)], law
 
 
+def mission_case():
+    """The mission scenario and the arguments of its compiled run (auvsim.simulation.six_dof's, as they are packed)."""
+    from auvsim.simulation.scenario6 import load_scenario6, start_commands
+    from auvsim.simulation.six_dof import _prepare
+
+    s = load_scenario6(MISSION)
+    vehicle = s.trimmed_vehicle()
+    law, actuators, x0 = s.law(vehicle), s.actuators(), s.start()
+    a0 = start_commands(law, actuators, x0, s.current, vehicle)
+    args = _prepare(model6(vehicle), x0, s.duration, s.dt, law, s.current, s.record_every, "compiled", actuators, a0)
+    return s, (model6(vehicle), x0, law, actuators, a0), args
+
+
+def write_mission_case(args, path: Path) -> None:
+    """The numbers bench/c/mission.c reads, in its order: the layouts, then the packed blocks."""
+    from auvsim.actuators.body import FIN, MIN_FIN_SPEED, PROPELLER
+    from auvsim.control import path_following6 as pf
+    from auvsim.guidance.los import PATH
+    from auvsim.simulation.integrate6 import ACTUATOR_KINDS6
+    from auvsim.actuators.body import Fin, Propeller
+    from auvsim.vehicles.kernels6 import MAX_FACTORS, MODEL6, TERM_SIZE
+    from auvsim.vehicles.model6 import MAX_PITCH
+
+    fixed = {"M": 0, "M_inv": 36, "W": 72, "B": 73, "r_g": 74, "r_b": 77, "n_terms": 80, "size": 81}
+    if dict(MODEL6) != fixed:  # mission.c reads the model block at these offsets
+        raise RuntimeError(f"MODEL6 changed ({dict(MODEL6)}): update bench/c/mission.c")
+    L = pf.PATH_LAW
+    layout = [TERM_SIZE, MAX_FACTORS, ACTUATOR_KINDS6.index(Fin), ACTUATOR_KINDS6.index(Propeller),
+              *(FIN[k] for k in ("time_constant", "max_angle", "max_rate", "force", "primary")),
+              *(PROPELLER[k] for k in ("time_constant", "max_speed", "k_T", "k_Q", "k_Tu", "k_Qu")),
+              *(L["path"] + PATH[k] for k in ("n", "radius", "finish", "wp")),
+              *(L[k] for k in ("guidance", "lookahead", "kappa", "gamma", "speed", "X_ff", "heading", "heading_gains",
+                               "k_u", "k_ui", "omega_f", "zeta_f", "lookahead_z", "k_zi", "max_pitch",
+                               "pitch_time_constant", "max_pitch_rate", "k_theta", "k_q")),
+              MAX_PITCH, pf._SATURATED, MIN_FIN_SPEED]
+    p, q, pa, ia, Vc, x0, dt, n_steps, record_every, _, limits, _, _ = args
+    numbers = [*layout]
+    for block in (p, q, pa, ia):
+        numbers += [len(block), *block]
+    numbers += [*Vc, len(x0), *x0, dt, n_steps, record_every, *limits]
+    path.write_text(" ".join(repr(float(v)) for v in numbers) + "\n")
+
+
+def run_mission_c(exe: Path, case: Path) -> tuple[float, int, float, float, str]:
+    """(seconds of the loop, steps, final x, final y, status) of one C mission."""
+    text = subprocess.run([str(exe), str(case)], capture_output=True, text=True, check=True).stdout
+    fields = dict(item.split("=", 1) for item in text.split())
+    return float(fields["seconds"]), int(fields["steps"]), float(fields["x"]), float(fields["y"]), fields["status"]
+
+
 def end_to_end(cache_dir: Path, out_dir: Path) -> float:
     """Wall time [s] of ``auvsim simulate paper-circle-2d`` (figures on) with NUMBA_CACHE_DIR=cache_dir."""
     exe = shutil.which("auvsim")
@@ -133,6 +186,56 @@ def end_to_end(cache_dir: Path, out_dir: Path) -> float:
     start = time.perf_counter()
     subprocess.run(cmd, env=env, check=True, capture_output=True)
     return time.perf_counter() - start
+
+
+def mission(args, workers: int, results: dict[str, float]) -> None:
+    """The remus-waypoints mission on the reference, compiled and batch paths and in C, side by side."""
+    from auvsim.simulation.six_dof import simulate6, simulate6_batch
+
+    s, (model, x0, law, actuators, a0), prepared = mission_case()
+    compiled = simulate6(model, x0, s.duration, s.dt, law, current=s.current, record_every=s.record_every,
+                         actuators=actuators, a0=a0)  # warm (a compile unless the disk cache holds the engine)
+    steps = int(round(compiled.t[-1] / s.dt))
+    executables = build_c(C_MISSION)
+    best: dict[str, tuple] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        case = Path(tmp) / "mission.txt"
+        write_mission_case(prepared, case)
+        for _ in range(args.repeat):
+            for name, exe in executables.items():
+                run = run_mission_c(exe, case)
+                best[name] = min(best.get(name, run), run)
+            seconds, r = timed(simulate6, model, x0, s.duration, s.dt, law, current=s.current,
+                               record_every=s.record_every, actuators=actuators, a0=a0)
+            best["compiled"] = min(best.get("compiled", (np.inf,)), (seconds, r.x[-1, 0], r.x[-1, 1]))
+            n = args.batch // 4 or 1
+            x0s = [x0 + np.r_[0.0, 0.2 * k, np.zeros(10)] for k in range(n)]
+            seconds, rs = timed(simulate6_batch, model, x0s, s.duration, s.dt, law, s.current, s.record_every,
+                                workers=workers, actuators=actuators, a0=a0)
+            vehicle_steps = sum(int(round(b.t[-1] / s.dt)) for b in rs)
+            best["batch"] = min(best.get("batch", (np.inf,)), (seconds, vehicle_steps))
+        ref_steps = max(1, args.reference_steps // 10)
+        sec_ref, _ = timed(simulate6, model, x0, ref_steps * s.dt, s.dt, law, current=s.current,
+                           record_every=s.record_every, actuators=actuators, a0=a0, path="reference")
+    print(f"# mission: {MISSION}, REMUS 100 through {s.guidance.path.legs} legs (ALOS, propeller, rudder, stern "
+          f"planes) until its last waypoint: {steps} steps, {compiled.t[-1]:.1f} s of model time; {compiled.message}")
+    for name in executables:
+        sec, n_c, x_c, y_c, status = best[name]
+        print(f"path=mission-{name} steps={n_c} seconds={sec:.4f} steps_per_second={n_c / sec:.0f} x={x_c:.9f} "
+              f"y={y_c:.9f} status={status}")
+    sec = best["compiled"][0]
+    print(f"path=mission-compiled steps={steps} seconds={sec:.4f} steps_per_second={steps / sec:.0f} "
+          f"x={best['compiled'][1]:.9f} y={best['compiled'][2]:.9f} model_seconds_per_wall_second="
+          f"{compiled.t[-1] / sec:.0f}")
+    print(f"path=mission-reference steps={ref_steps} seconds={sec_ref:.4f} steps_per_second={ref_steps / sec_ref:.0f}")
+    sec_b, n_b = best["batch"]
+    print(f"path=mission-batch runs={args.batch // 4 or 1} vehicle_steps={n_b} seconds={sec_b:.4f} "
+          f"steps_per_second={n_b / sec_b:.0f} workers={workers}")
+    if "c" in best:
+        results["mission_ratio_to_c"] = (steps / sec) / (best["c"][1] / best["c"][0])
+        dx = math.hypot(best["c"][2] - best["compiled"][1], best["c"][3] - best["compiled"][2])
+        print(f"mission_ratio_to_c={results['mission_ratio_to_c']:.3f}  # compiled mission steps/s over the -O2 C "
+              f"twin's; their final positions differ by {dx:.3g} m after {steps} steps")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -219,6 +322,8 @@ def main(argv: list[str] | None = None) -> int:
     results["batch_speedup"] = (total / best["batch"][0]) / compiled_rate
     print(f"batch_speedup={results['batch_speedup']:.3f}  # batch vehicle-steps/s over the compiled "
           f"single-scenario rate, {args.batch} scenarios x {args.batch_steps} steps on {workers} workers")
+
+    mission(args, workers, results)
 
     if not args.no_cli:
         with tempfile.TemporaryDirectory() as tmp:

@@ -33,7 +33,7 @@ from auvsim.vehicles.model6 import MAX_PITCH, STATE6_NAMES, Model6
 
 __all__ = ["LinearFeedback6", "PathFollowing6", "Run6", "simulate6", "simulate6_batch", "commands_at", "ENVELOPE6", "MAX_STEPS6",
            "MAX_RECORDS6", "COMMANDS6", "SUCCESS6",
-           "MAX_BATCH_RECORDS6", "PATHS6"]
+           "MAX_BATCH_RECORDS6", "MAX_BATCH_RUNS6", "PATHS6"]
 
 #: Largest |state| per component before a run is stopped as diverged (the 4-DOF limits, and the same
 #: bound for roll and pitch rates; pitch stops earlier, at the Euler angles' MAX_PITCH).
@@ -45,6 +45,8 @@ ENVELOPE6 = MappingProxyType({**{k: DIVERGENCE_LIMITS[k] for k in ("x", "y", "z"
 MAX_STEPS6 = 10**9
 MAX_RECORDS6 = 2 * 10**6
 MAX_BATCH_RECORDS6 = 10**7
+#: Most runs of one batch (each is prepared before the first starts).
+MAX_BATCH_RUNS6 = 10**5
 #: The engines, by name.
 PATHS6 = ("compiled", "reference")
 #: What the law's output is with actuators: a force ``allocated`` to them, or their commands, ``direct``
@@ -290,13 +292,19 @@ def commands_at(law: LinearFeedback6 | PathFollowing6 | None, actuators, x, curr
 
 def simulate6_batch(model: Model6, x0s: Sequence, duration: float, dt: float = 0.01,
                     law: LinearFeedback6 | PathFollowing6 | None = None, current=(0.0, 0.0, 0.0), record_every: int = 1,
-                    workers: int = 2) -> list[Run6]:
-    """:func:`simulate6` of each initial state in ``x0s`` on the compiled engine, ``workers`` threads at once."""
+                    workers: int = 2, actuators=(), a0=None, commands: str = "allocated") -> list[Run6]:
+    """:func:`simulate6` of each initial state in ``x0s`` on the compiled engine, ``workers`` threads at once.
+
+    ``actuators``, ``a0`` and ``commands`` are :func:`simulate6`'s, the same for every run.
+    """
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
         raise ConfigError(f"workers must be an integer from 1 to 256, got {workers!r}", field="workers")
     if isinstance(x0s, (str, bytes)) or not isinstance(x0s, (Sequence, np.ndarray)):
         raise ConfigTypeError(f"x0s must be a sequence of initial states, got {type(x0s).__name__}", field="x0s")
-    prepared = [_prepare(model, x0, duration, dt, law, current, record_every, "compiled") for x0 in x0s]
+    if len(x0s) > MAX_BATCH_RUNS6:
+        raise ConfigError(f"at most {MAX_BATCH_RUNS6} runs in one batch, got {len(x0s)}", field="x0s")
+    prepared = [_prepare(model, x0, duration, dt, law, current, record_every, "compiled", actuators, a0, commands)
+                for x0 in x0s]
     total = sum(a[9] for a in prepared)
     if total > MAX_BATCH_RECORDS6:
         raise ConfigError(f"the batch records {total} samples; at most {MAX_BATCH_RECORDS6:g} (raise record_every "
