@@ -310,3 +310,73 @@ def test_compare_checks_its_folder_and_size_before_running(tmp_path, capsys):
     assert main(["compare", "remus-line-los", "--with", "duration=20", "--set", "guidance=alos", "--out", str(fresh),
                  "--no-figures"]) == 0
     assert not (fresh / "variants.png").exists()  # the old figure is not left beside the new table
+
+
+# -- a circle as a path -----------------------------------------------------------------------------------
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-500, 500), st.floats(-500, 500), st.floats(1, 300), st.sampled_from(["clockwise",
+                                                                                        "counterclockwise"]),
+       st.floats(-800, 800), st.floats(-800, 800))
+def test_circle_errors_are_the_distance_to_the_circle_right_of_travel(cn, ce, radius, direction, x, y):
+    from auvsim.guidance.los import CirclePath
+
+    if math.hypot(x - cn, y - ce) < 1e-3:
+        return
+    d = 1.0 if direction == "clockwise" else -1.0
+    x_e, y_e, z_e, pi_h, pi_v, length, z_path = leg_errors(
+        CirclePath(center=(cn, ce), radius=radius, depth=5.0, direction=direction).pack(), 0, 0, x, y, 7.0)
+    theta = pi_h - d * math.pi / 2  # the position angle, from north toward east
+    rho = radius - d * y_e
+    np.testing.assert_allclose([cn + rho * math.cos(theta), ce + rho * math.sin(theta)], [x, y], atol=1e-8 * (1 + rho))
+    # the tangent points along the travel: clockwise is north -> east, so at the north point it is due east
+    ahead = np.array([math.cos(pi_h), math.sin(pi_h)])
+    radial = np.array([math.cos(theta), math.sin(theta)])
+    assert radial[0] * ahead[1] - radial[1] * ahead[0] == pytest.approx(d)  # the turn's sense, radial x ahead
+    assert (z_e, pi_v, z_path) == (2.0, 0.0, 5.0) and length > 1e100
+
+
+CIRCLE = ["guidance.path={kind = \"circle\", center = [0.0, 0.0], radius = 60.0, depth = 10.0}", "current.velocity=[0.0, 0.0, 0.0]"]
+
+
+@pytest.mark.parametrize("law", ["ilos", "alos"])
+def test_integral_and_adaptive_los_hold_a_circle_in_still_water(law):
+    s = load_scenario6("remus-circle", settings=[*CIRCLE, f"guidance.law={law}", "duration=600"])
+    assert path_metrics(s.run(), s.guidance)["cross_track_steady"] < 1e-3
+
+
+def test_proportional_los_on_a_circle_is_off_by_its_crab_angle_and_the_filters_lag():
+    """In a steady turn at yaw rate r the 2nd-order reference filter lags its input by 2 zeta_f r / omega_f, and
+    the vehicle's course leads its heading by the sideslip: LOS settles where atan(y_e / Delta) takes up both."""
+    s = load_scenario6("remus-circle", settings=[*CIRCLE, "guidance.law=los", "duration=600"])
+    run = s.run()
+    m = path_metrics(run, s.guidance)
+    tail = run.t > 480.0
+    r = np.mean(run.x[tail, 11])
+    lag = 2.0 * s.guidance.gains["zeta_f"] * r / s.guidance.gains["omega_f"]
+    expected = s.guidance.lookahead * math.tan(abs(m["crab_angle_steady"] - lag))
+    assert m["cross_track_steady"] == pytest.approx(expected, rel=0.02)
+    assert r == pytest.approx(1.5 / 60.0, rel=0.03)
+
+
+def test_the_circle_preset_in_a_current_is_flown_by_every_law():
+    """In a current the crab angle changes all the way round: no law removes the error, the integral ones halve it."""
+    steady = {}
+    for law in ("los", "ilos", "alos"):
+        s = load_scenario6("remus-circle", settings=[f"guidance.law={law}"])
+        run = s.run()
+        assert run.success and run.signal("leg").max() == 0.0
+        steady[law] = path_metrics(run, s.guidance)["cross_track_steady"]
+    assert steady["ilos"] < steady["alos"] < 0.5 * steady["los"] and steady["los"] < 2.5
+
+
+@pytest.mark.parametrize("path, field", [
+    ("{kind = \"circle\", radius = 0.0}", "guidance.path.radius"),
+    ("{kind = \"circle\", direction = \"widdershins\"}", "guidance.path.direction"),
+    ("{kind = \"circle\", center = [1.0]}", "guidance.path.center"),
+    ("{kind = \"circle\", north = [0.0, 1.0]}", "guidance.path.north"),
+    ("{kind = \"spiral\"}", "guidance.path.kind"),
+])
+def test_a_bad_circle_is_named(path, field):
+    with pytest.raises(ConfigError) as info:
+        load_scenario6("remus-circle", settings=[f"guidance.path={path}"])
+    assert info.value.field == field

@@ -20,7 +20,8 @@ REMUS = load_vehicle6("remus100")
 
 
 def test_the_presets_load_and_run_to_their_targets():
-    assert scenario6_presets() == ["remus-depth-change", "remus-line-alos", "remus-line-ilos", "remus-line-los",
+    assert scenario6_presets() == ["remus-circle", "remus-depth-change", "remus-line-alos", "remus-line-ilos",
+                                   "remus-line-los",
                                    "remus-turn", "remus-turn-fins", "remus-waypoints", "remus-waypoints-3d"]
     turn = load_scenario6("remus-turn").run()
     assert turn.success and turn.x[-1, 11] == pytest.approx(0.05, abs=1e-3)
@@ -139,14 +140,13 @@ def test_a_figure_that_cannot_be_drawn_costs_nothing_else(tmp_path, monkeypatch,
 def test_a_misspelt_6dof_preset_is_suggested_and_listed(capsys):
     assert main(["simulate", "remus-tun"]) == 2
     err = capsys.readouterr().err
-    assert "did you mean 'remus-turn'?" in err and "6-DOF: remus-depth-change, remus-line-alos" in err
+    assert "did you mean 'remus-turn'?" in err and "6-DOF: remus-circle, remus-depth-change" in err
     assert "remus-waypoints-3d" in err
 
 
-@pytest.mark.parametrize("command", [["analyze", "remus-turn"],
-                                     ["sweep", "remus-turn", "--samples", "2", "--vary", "m=uniform:-1%:1%"]])
+@pytest.mark.parametrize("command", [["analyze", "remus-turn"]])
 def test_commands_that_take_4dof_scenarios_say_so_for_a_6dof_one(command, tmp_path, capsys):
-    assert main([*command, *(["--out", str(tmp_path / "o")] if command[0] == "sweep" else [])]) == 2
+    assert main(command) == 2  # (auvsim sweep takes 6-DOF scenarios: tests/test_guidance6.py)
     assert "'remus-turn' is a 6-DOF scenario" in capsys.readouterr().err
 
 

@@ -36,8 +36,8 @@ from auvsim.control.autopilot6 import HEADING_AUTOPILOTS, HEADING_KINDS, heading
 from auvsim.core.config import FrozenMap, as_float, check_keys
 from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.core.kernels import block_layout, kernel, outlined
-from auvsim.guidance.los import (GUIDANCE_KINDS, GUIDANCE_LAWS, PATH, WaypointPath, guidance_correction,
-                                 guidance_rate, leg_errors, next_leg)
+from auvsim.guidance.los import (GUIDANCE_KINDS, GUIDANCE_LAWS, PATH, PATHS, guidance_correction, guidance_rate,
+                                 leg_errors, next_leg)
 from auvsim.vehicles.body6 import Vehicle6
 from auvsim.vehicles.model6 import _terms, hydrodynamic_forces
 
@@ -219,7 +219,7 @@ class PathFollowing6:
 
     Attributes
     ----------
-    path : WaypointPath
+    path : WaypointPath or CirclePath
     guidance : {"los", "ilos", "alos"}
         :data:`auvsim.guidance.los.GUIDANCE_LAWS`.
     lookahead : float
@@ -236,7 +236,7 @@ class PathFollowing6:
         Any of :data:`PATH_GAINS`.
     """
 
-    path: WaypointPath
+    path: object
     guidance: str = "los"
     lookahead: float = 10.0
     kappa: float = 1.0
@@ -253,9 +253,9 @@ class PathFollowing6:
     step_kernel: ClassVar = staticmethod(path_step)
 
     def __post_init__(self):
-        if not isinstance(self.path, WaypointPath):
-            raise ConfigTypeError(f"guidance.path must be a WaypointPath, got {type(self.path).__name__}",
-                                  field="guidance.path")
+        if type(self.path) not in PATHS.values():
+            raise ConfigTypeError(f"guidance.path must be one of {', '.join(c.__name__ for c in PATHS.values())}, got "
+                                  f"{type(self.path).__name__}", field="guidance.path")
         if not isinstance(self.guidance, str) or self.guidance not in GUIDANCE_LAWS:
             raise ConfigError(f"guidance.law must be one of {', '.join(GUIDANCE_LAWS)}, got {self.guidance!r}",
                               field="guidance.law")

@@ -22,7 +22,14 @@ The laws (registry :data:`GUIDANCE_LAWS`) give the desired heading from ``y_e`` 
   ``s_dot = gamma Delta y_e / sqrt(Delta^2 + y_e^2)``; ``s`` is the estimate of the crab angle.
 
 Legs switch by the along-track rule: to leg ``k + 1`` once ``L_k - x_e <= R`` (the acceptance radius),
-which a vehicle inside the circle of radius ``R`` about ``p_k+1`` has met.  All angles are radians.
+which a vehicle inside the circle of radius ``R`` about ``p_k+1`` has met.
+
+A circle (:class:`CirclePath`) is a path too: about a centre ``c`` of radius ``R_c``, flown clockwise
+(``d = +1``, seen from above: north, east, south) or counter-clockwise (``d = -1``), at one depth.
+At position angle ``theta = atan2(E - c_E, N - c_N)`` its tangent is ``pi_h = theta + d pi / 2``, the
+cross-track error ``y_e = d (R_c - rho)`` (``rho`` the distance from the centre: positive right of the
+direction of travel), ``x_e = d R_c theta`` and ``z_e = z - depth``; it has no end.  :data:`PATHS`
+is the registry.  All angles are radians.
 """
 
 from __future__ import annotations
@@ -38,14 +45,17 @@ from auvsim.core.config import as_float
 from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.core.kernels import block_layout, dispatcher, kernel
 
-__all__ = ["WaypointPath", "LOS", "ILOS", "ALOS", "GUIDANCE_LAWS", "GUIDANCE_KINDS", "PATH", "MAX_WAYPOINTS",
+__all__ = ["WaypointPath", "CirclePath", "PATHS", "LOS", "ILOS", "ALOS", "GUIDANCE_LAWS", "GUIDANCE_KINDS", "PATH", "MAX_WAYPOINTS",
            "leg_errors", "path_errors", "los_offset", "guidance_correction", "guidance_rate"]
 
 #: Most waypoints of a path.
 MAX_WAYPOINTS = 64
-#: A path's block: number of waypoints, acceptance radius [m], 1 to end at the last waypoint, the waypoints.
-PATH = block_layout(n=1, radius=1, finish=1, wp=3 * MAX_WAYPOINTS)
-_N, _R, _FINISH, _WP = PATH["n"], PATH["radius"], PATH["finish"], PATH["wp"]
+#: A path's block: its kind (0 waypoints, 1 circle), number of waypoints, acceptance radius [m], 1 to end at the
+#: last waypoint, the waypoints (a circle: centre north and east, depth, radius, direction).
+PATH = block_layout(kind=1, n=1, radius=1, finish=1, wp=3 * MAX_WAYPOINTS)
+_KIND, _N, _R, _FINISH, _WP = PATH["kind"], PATH["n"], PATH["radius"], PATH["finish"], PATH["wp"]
+#: The length of a leg that never ends (a circle's) [m].
+ENDLESS = 1e300
 #: Shortest horizontal leg [m].
 MIN_LEG = 1e-3
 
@@ -99,9 +109,20 @@ class WaypointPath:
         """The waypoints, shape (n, 3): north, east, down [m]."""
         return np.column_stack([self.north, self.east, self.down])
 
+    kind: ClassVar[str] = "waypoints"
+
     @property
     def legs(self) -> int:
         return len(self.north) - 1
+
+    def outline(self) -> np.ndarray:
+        """Points to draw the path through (north, east, down), shape (n, 3)."""
+        return self.waypoints
+
+    def table(self) -> dict:
+        """The ``[guidance.path]`` table that builds it again."""
+        return {"kind": self.kind, "north": list(self.north), "east": list(self.east), "down": list(self.down),
+                "acceptance_radius": self.acceptance_radius, "finish": self.finish}
 
     def pack(self) -> np.ndarray:
         """The block :data:`PATH`."""
@@ -111,13 +132,80 @@ class WaypointPath:
         return block
 
 
+@dataclass(frozen=True)
+class CirclePath:
+    """A circle about ``center`` (north, east [m]) of ``radius`` [m] at ``depth`` [m], flown ``clockwise``
+    (seen from above) or ``counterclockwise``; it has no end."""
+
+    center: tuple = (0.0, 0.0)
+    radius: float = 50.0
+    depth: float = 0.0
+    direction: str = "clockwise"
+
+    kind: ClassVar[str] = "circle"
+    legs: ClassVar[int] = 0
+    finish: ClassVar[bool] = False
+
+    def __post_init__(self):
+        if isinstance(self.center, (str, bytes)) or not hasattr(self.center, "__len__") or len(self.center) != 2:
+            raise ConfigTypeError(f"guidance.path.center must be [north, east] in metres, got {self.center!r}",
+                                  field="guidance.path.center")
+        object.__setattr__(self, "center", tuple(as_float(c, f"guidance.path.center[{i}]", max_abs=1e7)
+                                                 for i, c in enumerate(self.center)))
+        object.__setattr__(self, "radius", as_float(self.radius, "guidance.path.radius", positive=True, max_abs=1e6))
+        object.__setattr__(self, "depth", as_float(self.depth, "guidance.path.depth", max_abs=1e4))
+        if self.direction not in _DIRECTIONS:
+            raise ConfigError(f"guidance.path.direction must be one of {', '.join(_DIRECTIONS)}, got "
+                              f"{self.direction!r}", field="guidance.path.direction")
+
+    @property
+    def waypoints(self) -> np.ndarray:
+        """None to mark: shape (0, 3)."""
+        return np.zeros((0, 3))
+
+    def outline(self, points: int = 361) -> np.ndarray:
+        a = np.linspace(0.0, 2.0 * math.pi, points)
+        return np.column_stack([self.center[0] + self.radius * np.cos(a), self.center[1] + self.radius * np.sin(a),
+                                np.full(points, self.depth)])
+
+    def table(self) -> dict:
+        return {"kind": self.kind, "center": list(self.center), "radius": self.radius, "depth": self.depth,
+                "direction": self.direction}
+
+    def pack(self) -> np.ndarray:
+        block = np.zeros(PATH["size"])
+        block[_KIND] = 1.0
+        block[_WP:_WP + 5] = (*self.center, self.depth, self.radius, _DIRECTIONS[self.direction])
+        return block
+
+
+_DIRECTIONS = MappingProxyType({"clockwise": 1.0, "counterclockwise": -1.0})
+#: Registry: a ``[guidance.path]`` table's ``kind`` -> its class.
+PATHS = MappingProxyType({cls.kind: cls for cls in (WaypointPath, CirclePath)})
+
+
+@kernel
+def circle_errors(q, o, x, y, z):
+    """:func:`leg_errors` of the circle of block ``q[o:]`` (module docstring); its length is :data:`ENDLESS`."""
+    a = o + _WP
+    dn = x - q[a]
+    de = y - q[a + 1]
+    direction = q[a + 4]
+    theta = math.atan2(de, dn)
+    x_e = direction * q[a + 3] * theta
+    y_e = direction * (q[a + 3] - math.sqrt(dn * dn + de * de))
+    return x_e, y_e, z - q[a + 2], theta + direction * 0.5 * math.pi, 0.0, ENDLESS, q[a + 2]
+
+
 @kernel
 def leg_errors(q, o, k, x, y, z):
     """On leg ``k`` of the path block ``q[o:]``: ``(x_e, y_e, z_e, pi_h, pi_v, L, z_path)`` at position ``(x, y, z)``.
 
     ``L`` is the leg's horizontal length [m], ``z_path`` the path's depth there [m]; the other symbols
-    are the module docstring's.
+    are the module docstring's.  A circle's block gives :func:`circle_errors`.
     """
+    if q[o + _KIND] == 1.0:
+        return circle_errors(q, o, x, y, z)
     a = o + _WP + 3 * k
     dn = q[a + 3] - q[a]
     de = q[a + 4] - q[a + 1]
@@ -223,7 +311,7 @@ guidance_correction, guidance_rate = kernel(guidance_correction), kernel(guidanc
 GUIDANCE_DISPATCH_SOURCES = (_SRC_CORRECTION, _SRC_RATE)
 
 
-def path_errors(path: WaypointPath, legs, x) -> np.ndarray:
+def path_errors(path, legs, x) -> np.ndarray:
     """``(x_e, y_e, z_e)`` of positions ``x`` (rows ``N, E, D``, shape (n, >=3)) on the legs ``legs`` (shape (n,))."""
     q = path.pack()
     x = np.asarray(x, dtype=float)

@@ -167,20 +167,21 @@ def _path_figure(run: Run6, scenario: Scenario6):
     from matplotlib.patches import Circle
 
     path = scenario.guidance.path
-    wp = path.waypoints
-    three_d = bool(np.ptp(wp[:, 2]) > 0.0)
+    wp, outline = path.waypoints, path.outline()
+    three_d = bool(np.ptp(outline[:, 2]) > 0.0)
     fig = Figure(figsize=(12 if three_d else 8, 7), layout="constrained")
     axes = fig.subplots(1, 2, width_ratios=(3, 2)) if three_d else [fig.subplots()]
     ax = axes[0]
-    ax.plot(wp[:, 1], wp[:, 0], "k--", lw=1, label="legs")
-    ax.plot(wp[:, 1], wp[:, 0], "ko", ms=4, label="waypoints")
+    ax.plot(outline[:, 1], outline[:, 0], "k--", lw=1, label="legs" if len(wp) else "path")
+    if len(wp):
+        ax.plot(wp[:, 1], wp[:, 0], "ko", ms=4, label="waypoints")
     for k, (n, e) in enumerate(wp[:, :2]):
         ax.add_patch(Circle((e, n), path.acceptance_radius, fill=False, color="gray", lw=0.8))
         ax.annotate(str(k), (e, n), textcoords="offset points", xytext=(4, 4), fontsize=8)
     ax.plot(run.x[:, 1], run.x[:, 0], "r-", lw=1.2, label=f"AUV ({scenario.guidance.guidance.upper()})")
     ax.set_xlabel("east y [m]")
     ax.set_ylabel("north x [m]")
-    fit_to_tracks(ax, [run.x, wp[:, :2] if path.finish else run.x])
+    fit_to_tracks(ax, [run.x, outline[:, :2] if path.finish or not len(wp) else run.x])
     ax.grid(True)
     ax.legend(fontsize=8)
     if three_d:

@@ -57,7 +57,7 @@ import numpy as np
 from auvsim.core.config import (FrozenMap, as_float, as_vector, check_keys, preset_names, read_toml,
                                 resolve_preset)
 from auvsim.core.errors import ConfigError, ConfigTypeError, suggest
-from auvsim.guidance.los import WaypointPath
+from auvsim.guidance.los import PATHS, WaypointPath
 from auvsim.simulation.settings import parse_setting
 from auvsim.simulation.six_dof import PATHS6, LinearFeedback6, PathFollowing6, Run6, commands_at, simulate6
 from auvsim.vehicles.body6 import Vehicle6, load_vehicle6, vehicle_to_toml6
@@ -79,7 +79,9 @@ TOP_KEYS = ("dof", "name", "description", "vehicle", "duration", "dt", "record_e
 ACTUATIONS6 = MappingProxyType({"ideal": lambda vehicle: (), "vehicle": lambda vehicle: vehicle.actuators})
 AUTOPILOT_KEYS = ("speed", "heading", "heading_rate", "depth", "gains")
 GUIDANCE_KEYS = ("law", "lookahead", "kappa", "gamma", "speed", "heading", "path", "gains")
-PATH_KEYS = ("north", "east", "down", "acceptance_radius", "finish")
+#: The keys of a [guidance.path] table, by its kind.
+PATH_KEYS = MappingProxyType({"waypoints": ("kind", "north", "east", "down", "acceptance_radius", "finish"),
+                              "circle": ("kind", "center", "radius", "depth", "direction")})
 
 
 @dataclass(frozen=True)
@@ -255,12 +257,18 @@ def guidance_from_table(table: Mapping[str, Any]) -> PathFollowing6:
     path = table["path"]
     if not isinstance(path, Mapping):
         raise ConfigTypeError("guidance.path must be a table", field="guidance.path")
-    check_keys(path, PATH_KEYS, "guidance.path")
-    for key in ("north", "east"):
-        if key not in path:
-            raise ConfigError(f"guidance.path needs {key} = [...] (metres)", field=f"guidance.path.{key}")
+    kind = path.get("kind", "waypoints")
+    if not isinstance(kind, str) or kind not in PATHS:
+        raise ConfigError(f"guidance.path.kind must be one of {', '.join(PATHS)}, got {kind!r}",
+                          field="guidance.path.kind")
+    check_keys(path, PATH_KEYS[kind], "guidance.path")
+    if PATHS[kind] is WaypointPath:
+        for key in ("north", "east"):
+            if key not in path:
+                raise ConfigError(f"guidance.path needs {key} = [...] (metres)", field=f"guidance.path.{key}")
     options = {k: v for k, v in table.items() if k not in ("path", "law")}
-    return PathFollowing6(path=WaypointPath(**path), guidance=table.get("law", "los"), **options)
+    made = PATHS[kind](**{k: v for k, v in path.items() if k != "kind"})
+    return PathFollowing6(path=made, guidance=table.get("law", "los"), **options)
 
 
 def _set(data: dict, key: str, value: Any) -> None:
@@ -376,15 +384,20 @@ def scenario6_to_toml(s: Scenario6) -> str:
                   f"heading_rate = {a.heading_rate!r}", f"depth = {a.depth!r}", "", "[autopilot.gains]",
                   *(f"{k} = {x!r}" for k, x in a.gains.items())]
     if s.guidance is not None:
-        g, p = s.guidance, s.guidance.path
+        g = s.guidance
 
-        def floats(xs):
-            return "[" + ", ".join(repr(float(x)) for x in xs) + "]"
+        def value(x):
+            if isinstance(x, bool):
+                return "true" if x else "false"
+            if isinstance(x, str):
+                return json.dumps(x)
+            if isinstance(x, (list, tuple)):
+                return "[" + ", ".join(repr(float(v)) for v in x) + "]"
+            return repr(float(x))
         lines += ["", "[guidance]", f"law = {json.dumps(g.guidance)}", f"lookahead = {g.lookahead!r}",
                   f"kappa = {g.kappa!r}", f"gamma = {g.gamma!r}", f"speed = {g.speed!r}",
-                  f"heading = {json.dumps(g.heading)}", "", "[guidance.path]", f"north = {floats(p.north)}",
-                  f"east = {floats(p.east)}", f"down = {floats(p.down)}",
-                  f"acceptance_radius = {p.acceptance_radius!r}", f"finish = {'true' if p.finish else 'false'}",
+                  f"heading = {json.dumps(g.heading)}", "", "[guidance.path]",
+                  *(f"{k} = {value(x)}" for k, x in g.path.table().items()),
                   "", "[guidance.gains]", *(f"{k} = {x!r}" for k, x in g.gains.items())]
     lines += ["", vehicle_to_toml6(s.vehicle, table="vehicle").rstrip()]
     return "\n".join(lines) + "\n"

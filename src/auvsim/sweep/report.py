@@ -128,7 +128,7 @@ def _paths(ax, paths, ok: np.ndarray, study: Study) -> None:
     s = study.scenario
     if study.six_dof:  # the path's waypoints, if it has guidance
         if s.guidance is not None:
-            wp = s.guidance.path.waypoints
+            wp = s.guidance.path.outline()
             ax.plot(wp[:, 0], wp[:, 1], **{**DESIRED_STYLE, "label": "path"})
     else:
         eta_d = s.trajectory.evaluate(np.linspace(0.0, s.duration, 800))[0]

@@ -47,7 +47,9 @@ def sweep_parameters6(s: Scenario6) -> dict[str, float]:
     if s.guidance is not None:
         g = s.guidance
         out.update({"guidance.lookahead": g.lookahead, "guidance.kappa": g.kappa, "guidance.gamma": g.gamma,
-                    "guidance.speed": g.speed, "guidance.path.acceptance_radius": g.path.acceptance_radius})
+                    "guidance.speed": g.speed})
+        out.update({f"guidance.path.{k}": float(v) for k, v in g.path.table().items()
+                    if k in ("acceptance_radius", "radius", "depth")})
         out.update({f"guidance.gains.{k}": v for k, v in g.gains.items()})
     if s.autopilot is not None:
         a = s.autopilot
