@@ -13,6 +13,7 @@ from auvsim.actuators.body import fin_forces, fin_rate, propeller_forces, propel
 from auvsim.core.errors import ConfigError
 from auvsim.vehicles.body6 import load_vehicle6
 from auvsim.vehicles.model6 import model6, rhs6
+from auvsim.simulation.integrate6 import SCRATCH6
 
 REMUS100_ACTUATORS = load_vehicle6("remus100").actuators
 PROPELLER, RUDDER, STERN = REMUS100_ACTUATORS
@@ -119,7 +120,7 @@ def _evaluate(demand, u, states):
     X = np.zeros(28)
     X[6], X[12:15] = u, states
     tau, c = np.zeros(6), np.zeros(8)
-    evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12), np.zeros(8))
+    evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(SCRATCH6), np.zeros(8))
     return c[:3], tau
 
 

@@ -16,7 +16,7 @@ from scipy.optimize import lsq_linear
 
 import auvsim
 from auvsim.actuators import Fin, Propeller, Thruster, actuators_from_tables, actuators_to_toml
-from auvsim.actuators.allocation import REGULARISATION, allocate_thrusters
+from auvsim.actuators.allocation import REGULARISATION, SCRATCH, allocate_thrusters
 from auvsim.actuators.body import propeller_allocate, propeller_forces
 from auvsim.actuators.thruster import thruster_forces, thruster_rate
 from auvsim.core.errors import ConfigError
@@ -24,6 +24,7 @@ from auvsim.simulation.integrate6 import ACTUATOR_KINDS6
 from auvsim.simulation.six_dof import LinearFeedback6, _pack_actuators
 from auvsim.vehicles.body6 import load_vehicle6, vehicle6_from_dict, vehicle_to_toml6
 from auvsim.vehicles.model6 import model6
+from auvsim.simulation.integrate6 import SCRATCH6
 
 THRUSTER = ACTUATOR_KINDS6.index(Thruster)
 
@@ -32,7 +33,7 @@ def _allocate(thrusters, demand):
     """Thrusts the allocation kernel gives for ``demand``, and the force they make."""
     pa, ia, _ = _pack_actuators(tuple(thrusters))
     c = np.zeros(len(thrusters))
-    allocate_thrusters(pa, ia, np.asarray(demand, float), c, np.zeros(6), THRUSTER)
+    allocate_thrusters(pa, ia, np.asarray(demand, float), c, np.zeros(SCRATCH["size"]), THRUSTER)
     B = np.column_stack([t.column for t in thrusters])
     return c, B @ c
 
@@ -142,10 +143,10 @@ def _steady_force(actuators, demand, u=1.5, commands="allocated"):
     X = np.zeros(28)
     X[6] = u
     tau, c = np.zeros(6), np.zeros(8)
-    _evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12), np.zeros(8))
+    _evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(SCRATCH6), np.zeros(8))
     n = len(actuators)
     X[12:12 + n] = [np.clip(c[j], *a.bounds) for j, a in enumerate(actuators)]
-    _evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(12), np.zeros(8))
+    _evaluate(q, pa, ia, np.zeros(3), 0.0, X, tau, np.zeros(6), c, np.zeros(SCRATCH6), np.zeros(8))
     return c[:n].copy(), tau.copy()
 
 
@@ -255,3 +256,29 @@ def test_bad_actuator_tables_are_named(tables, field):
     with pytest.raises((ConfigError, TypeError)) as info:
         actuators_from_tables(tables)
     assert getattr(info.value, "field", None) is not None and info.value.field.startswith(field)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 8), st.integers(0, 2**32 - 1))
+def test_the_in_kernel_cholesky_solve_is_numpys_solve(n, seed):
+    """The allocation's kernels allocate nothing (so the compiled engine runs without Numba's runtime): each face's
+    normal equations are solved in place, as numpy.linalg.solve solves them."""
+    from auvsim.actuators.allocation import SCRATCH, cholesky_solve
+
+    rng = np.random.default_rng(seed)
+    M = rng.normal(size=(n, n))
+    H = M @ M.T + 0.1 * np.eye(n)  # symmetric positive definite, as a face's normal matrix with eps is
+    g = rng.normal(size=n)
+    s = np.zeros(SCRATCH["size"])
+    s[SCRATCH["H"]:SCRATCH["H"] + n * n] = H.ravel()
+    s[SCRATCH["g"]:SCRATCH["g"] + n] = g
+    assert cholesky_solve(s, SCRATCH["H"], SCRATCH["g"], SCRATCH["u"], n) == 0
+    x = s[SCRATCH["u"]:SCRATCH["u"] + n]
+    np.testing.assert_allclose(x, np.linalg.solve(H, g), rtol=1e-9, atol=1e-9 * np.abs(x).max())
+    assert cholesky_solve(np.r_[-1.0, np.zeros(SCRATCH["size"])], 0, 1, 2, 1) == 1  # not positive definite
+
+
+def test_the_compiled_6dof_engine_runs_without_numbas_runtime():
+    from auvsim.simulation import engine6
+
+    assert engine6.advance6.targetoptions.get("_nrt") is False

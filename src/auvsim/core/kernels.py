@@ -92,8 +92,9 @@ def compiled(func: Callable):
     """The Numba-compiled twin of kernel ``func``, to be inlined into its caller.
 
     The twin is ``func``'s own code with the kernels it calls replaced by
-    their compiled twins, compiled with ``njit(inline="always")`` (plain ``njit``
-    for a kernel marked :func:`outlined`).  It is built once per process.
+    their compiled twins, compiled with ``njit(inline="always")`` (``njit(_nrt=False)``,
+    without Numba's reference-counted runtime, for a kernel marked :func:`outlined`: it must not
+    allocate).  It is built once per process.
     """
     if func in _TWINS:
         return _TWINS[func]
@@ -109,7 +110,9 @@ def compiled(func: Callable):
     twin = types.FunctionType(func.__code__, namespace, func.__name__, func.__defaults__, func.__closure__)
     twin.__qualname__ = func.__qualname__
     twin.__module__ = func.__module__
-    _TWINS[func] = njit()(twin) if getattr(func, _OUTLINED, False) else njit(inline="always")(twin)
+    # an outlined kernel is compiled without Numba's runtime (``_nrt=False``): no kernel allocates, and the
+    # runtime's atomic reference counting of every array passed in took most of the 6-DOF engine's time
+    _TWINS[func] = njit(_nrt=False)(twin) if getattr(func, _OUTLINED, False) else njit(inline="always")(twin)
     return _TWINS[func]
 
 

@@ -48,7 +48,7 @@ def _compiled_stamp6():
     return DEPENDENCY_STAMP6
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, _nrt=False)  # no kernel allocates: without the runtime's reference counting
 def advance6(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits, w):
     """:func:`~auvsim.simulation.integrate6.integrate6`, compiled (same arguments and returns)."""
     return _STEP(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits, w)

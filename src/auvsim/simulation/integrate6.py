@@ -22,24 +22,30 @@ so that saturation shows, and the law's states and outputs.
 from __future__ import annotations
 
 
-from auvsim.actuators.allocation import allocate_thrusters
+from auvsim.actuators.allocation import SCRATCH, allocate_thrusters
 from auvsim.actuators.registry import BODY_ACTUATORS
 from auvsim.actuators.thruster import Thruster
 from auvsim.control.path_following6 import relative_surge
-from auvsim.core.kernels import dispatcher, kernel, outlined
+from auvsim.core.kernels import block_layout, dispatcher, kernel, outlined
 from auvsim.simulation.laws6 import (LAW6, MAX_LAW_OUTPUTS6, MAX_LAW_STATES6, law_demand, law_rates, law_step,
                                      linear_feedback)
 from auvsim.vehicles.kernels6 import rhs6_kernel
 from auvsim.vehicles.model6 import MAX_PITCH
 
 __all__ = ["LAW6", "integrate6", "linear_feedback", "MAX_ACTUATORS6", "N_STATE6", "ACTUATOR_KINDS6",
-           "ACTUATOR_DISPATCH_SOURCES6", "record_width", "WORK_HEAD6", "STATUS_COMPLETE6"]
+           "ACTUATOR_DISPATCH_SOURCES6", "record_width", "WORK_HEAD6", "STATUS_COMPLETE6", "SCRATCH6", "WORK_LAYOUT6"]
 
 #: Most actuators of one run, and the longest state (body, actuators, law).
 MAX_ACTUATORS6 = 8
 N_STATE6 = 12 + MAX_ACTUATORS6 + MAX_LAW_STATES6
-#: Scratch slots of :func:`integrate6` before the model's own work slots.
-WORK_HEAD6 = 6 * N_STATE6 + 30 + MAX_ACTUATORS6 + MAX_LAW_OUTPUTS6
+#: Scratch slots of the law (its 12 errors) and of the thrusters' allocation, which share them.
+SCRATCH6 = max(12, SCRATCH["size"])
+#: The work array of :func:`integrate6`: the state and the stages, the force, the demand, the scratch, the
+#: commands, the shortfall and the law's outputs; the model's own work slots follow (from WORK_HEAD6).
+WORK_LAYOUT6 = block_layout(X=N_STATE6, S=N_STATE6, k1=N_STATE6, k2=N_STATE6, k3=N_STATE6, k4=N_STATE6, tau=6, d=6,
+                            e=SCRATCH6, c=MAX_ACTUATORS6, short=6, g=MAX_LAW_OUTPUTS6)
+WORK_HEAD6 = WORK_LAYOUT6["size"]
+_W_TAU, _W_D, _W_E, _W_C, _W_SHORT, _W_G = (WORK_LAYOUT6[k] for k in ("tau", "d", "e", "c", "short", "g"))
 #: The status of a run that the law ended as complete (its path's last waypoint reached).
 STATUS_COMPLETE6 = 4
 #: The kinds of :data:`~auvsim.actuators.BODY_ACTUATORS` in registry order: kind ``i`` is ``ACTUATOR_KINDS6[i]``.
@@ -186,10 +192,10 @@ def integrate6(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits,
 
     ``pa``/``ia`` are the actuators' float block and ``[n, kind_0, offset_0, ..., allocation offset
     (-1 without thrusters), 1 for direct commands else 0, law kind, law states, law outputs]``; ``x0``
-    holds the 12 body states, the actuator states and the law's states.  ``w`` is scratch: 6 blocks
-    of :data:`N_STATE6` for the state and the stages, 6 for tau, 6 for the demand, 12 for the law's
-    errors, :data:`MAX_ACTUATORS6` for the commands, 6 for the shortfall, 8 for the law's outputs,
-    then the model's work slots (:data:`WORK_HEAD6` before them).
+    holds the 12 body states, the actuator states and the law's states.  ``w`` is scratch laid out by
+    :data:`WORK_LAYOUT6` (the state and the stages, the force, the demand, the scratch of the law and
+    the allocation, the commands, the shortfall, the law's outputs), then the model's work slots
+    (:data:`WORK_HEAD6` before them).
     Returns ``(status, steps, rows)``: status 0 done, 1 pitch singular, 2 outside ``limits``, 3 a stage
     of a step singular (the step too large), 4 (:data:`STATUS_COMPLETE6`) ended by the law as
     complete; the rows of ``records`` written.
@@ -201,12 +207,12 @@ def integrate6(p, q, pa, ia, Vc, x0, dt, n_steps, record_every, records, limits,
     k2 = w[3 * m:4 * m]
     k3 = w[4 * m:5 * m]
     k4 = w[5 * m:6 * m]
-    tau = w[6 * m:6 * m + 6]
-    d = w[6 * m + 6:6 * m + 12]
-    e = w[6 * m + 12:6 * m + 24]
-    c = w[6 * m + 24:6 * m + 24 + MAX_ACTUATORS6]
-    short = w[6 * m + 24 + MAX_ACTUATORS6:6 * m + 30 + MAX_ACTUATORS6]
-    g = w[6 * m + 30 + MAX_ACTUATORS6:WORK_HEAD6]
+    tau = w[_W_TAU:_W_D]
+    d = w[_W_D:_W_E]
+    e = w[_W_E:_W_C]
+    c = w[_W_C:_W_SHORT]
+    short = w[_W_SHORT:_W_G]
+    g = w[_W_G:WORK_HEAD6]
     scratch = w[WORK_HEAD6:]
     na = ia[0]
     kind = ia[3 + 2 * na]

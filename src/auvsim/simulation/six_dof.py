@@ -25,8 +25,8 @@ from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.simulation.limits import DIVERGENCE_LIMITS
 from auvsim.actuators.allocation import allocation_block
 from auvsim.actuators.thruster import Thruster
-from auvsim.simulation.integrate6 import (ACTUATOR_KINDS6, MAX_ACTUATORS6, N_STATE6, STATUS_COMPLETE6, WORK_HEAD6,
-                                           integrate6, record_width)
+from auvsim.simulation.integrate6 import (ACTUATOR_KINDS6, MAX_ACTUATORS6, N_STATE6, SCRATCH6, STATUS_COMPLETE6,
+                                           WORK_HEAD6, integrate6, record_width)
 from auvsim.simulation.laws6 import LAWS6, MAX_LAW_OUTPUTS6, LinearFeedback6, PathFollowing6
 from auvsim.vehicles.kernels6 import WORK6, pack_model6
 from auvsim.vehicles.model6 import MAX_PITCH, STATE6_NAMES, Model6
@@ -286,7 +286,7 @@ def commands_at(law: LinearFeedback6 | PathFollowing6 | None, actuators, x, curr
     X[12 + len(names):12 + len(names) + len(law.states)] = law.start(X[:12])
     c = np.zeros(MAX_ACTUATORS6)
     _evaluate(law.pack(vehicle), pa, ia, as_array(current, "current", (3,)), float(t), X, np.zeros(6), np.zeros(6), c,
-              np.zeros(12), np.zeros(MAX_LAW_OUTPUTS6))
+              np.zeros(SCRATCH6), np.zeros(MAX_LAW_OUTPUTS6))
     return c[:len(names)].copy()
 
 
