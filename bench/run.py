@@ -154,6 +154,9 @@ def write_mission_case(args, path: Path) -> None:
     if dict(MODEL6) != fixed:  # mission.c reads the model block at these offsets
         raise RuntimeError(f"MODEL6 changed ({dict(MODEL6)}): update bench/c/mission.c")
     L = pf.PATH_LAW
+    q = args[1]
+    if q[L["path"] + PATH["kind"]] != 0.0 or len(pf.PATH_STATES) != 8 or len(pf.PATH_OUTPUTS) != 6:
+        raise RuntimeError("bench/c/mission.c flies a waypoint path with 8 law states and 6 outputs: update it")
     layout = [TERM_SIZE, MAX_FACTORS, ACTUATOR_KINDS6.index(Fin), ACTUATOR_KINDS6.index(Propeller),
               *(FIN[k] for k in ("time_constant", "max_angle", "max_rate", "force", "primary")),
               *(PROPELLER[k] for k in ("time_constant", "max_speed", "k_T", "k_Q", "k_Tu", "k_Qu")),

@@ -380,3 +380,25 @@ def test_a_bad_circle_is_named(path, field):
     with pytest.raises(ConfigError) as info:
         load_scenario6("remus-circle", settings=[f"guidance.path={path}"])
     assert info.value.field == field
+
+
+def test_a_6dof_sweep_sets_the_vehicles_weight_and_refuses_what_it_cannot_draw():
+    from auvsim.sweep import load_study
+
+    study, _ = load_study("remus-line-los", samples=2, vary=["W=uniform:290:300", "ballast=uniform:0:5"])
+    s = study.sample_scenario(1)
+    assert s.vehicle.W == study.draws(1)["W"] and s.ballast == study.draws(1)["ballast"]
+    assert s.vehicle.B == study.scenario.vehicle.B  # the others kept
+    with pytest.raises(ConfigError) as info:  # the polar draw would override the component's
+        load_study("remus-line-los", samples=2, vary=["current.speed=uniform:0:1", "current.velocity[1]=uniform:0:1"])
+    assert info.value.field == "vary"
+    study, _ = load_study("remus-line-los", samples=2, vary=["current.speed=uniform:-1:-0.5"])
+    with pytest.raises(ConfigError) as info:  # an error row of the sweep, not a reversed current
+        study.sample_scenario(0)
+    assert info.value.field == "current.speed"
+
+
+def test_a_circle_direction_that_is_not_a_word_is_named():
+    with pytest.raises(ConfigError) as info:
+        load_scenario6("remus-circle", settings=['guidance.path.direction=["cw"]'])
+    assert info.value.field == "guidance.path.direction"

@@ -42,7 +42,8 @@ def _reference(thrusters, demand):
     """The same problem by scipy's bounded least squares (rows no thruster touches dropped)."""
     B = np.column_stack([t.column for t in thrusters])
     rows = np.abs(B).max(axis=1) > 0
-    eps = math.sqrt(REGULARISATION)
+    # the Tikhonov term, relative to the largest squared column (auvsim.actuators.allocation.REGULARISATION)
+    eps = math.sqrt(REGULARISATION * max(1.0, float((B[rows] ** 2).sum(axis=0).max())))
     A = np.vstack([B[rows], eps * np.eye(B.shape[1])])
     b = np.r_[np.asarray(demand, float)[rows], np.zeros(B.shape[1])]
     sol = lsq_linear(A, b, bounds=([t.min_thrust for t in thrusters], [t.max_thrust for t in thrusters]),
@@ -282,3 +283,19 @@ def test_the_compiled_6dof_engine_runs_without_numbas_runtime():
     from auvsim.simulation import engine6
 
     assert engine6.advance6.targetoptions.get("_nrt") is False
+
+
+def test_parallel_thrusters_far_from_the_origin_are_allocated_as_bvls_allocates_them():
+    """Two identical thrusters 1.4 km from the origin make each face's normal matrix singular to rounding unless
+    the regularisation scales with the columns (it was absolute: the solve failed and wrong thrusts came back)."""
+    far = (_thruster("a", (1, 0, 0), (0, 1000, 1000), lo=-10, hi=10), _thruster("b", (1, 0, 0), (0, 1000, 1000), lo=-10,
+                                                                                hi=10),
+           _thruster("sway", (0, 1, 0), (0, 0, 0), lo=-10, hi=10))
+    rng = np.random.default_rng(7)
+    for demand in rng.normal(scale=30.0, size=(200, 6)):
+        c, made = _allocate(far, demand)
+        ref, made_ref = _reference(far, demand)
+        rows = np.abs(np.column_stack([t.column for t in far])).max(axis=1) > 0
+        excess = np.sum((made - demand)[rows] ** 2) - np.sum((made_ref - demand)[rows] ** 2)
+        assert excess <= 1e-9 * (1.0 + np.sum(demand[rows] ** 2))
+        assert np.all(c >= -10.0 - 1e-12) and np.all(c <= 10.0 + 1e-12)

@@ -38,6 +38,7 @@ import math
 import numpy as np
 
 from auvsim.actuators.thruster import THRUSTER, Thruster
+from auvsim.actuators.registry import MAX_BODY_ACTUATORS
 from auvsim.core.kernels import block_layout, kernel, outlined
 
 __all__ = ["ALLOCATION", "SCRATCH", "allocate_thrusters", "allocation_block", "cholesky_solve", "REGULARISATION",
@@ -47,15 +48,17 @@ __all__ = ["ALLOCATION", "SCRATCH", "allocate_thrusters", "allocation_block", "c
 ALLOCATION = block_layout(weight=6, eps=1)
 _W, _EPS, _P = ALLOCATION["weight"], ALLOCATION["eps"], ALLOCATION["size"]
 _T_LO, _T_HI, _T_COL = THRUSTER["min_thrust"], THRUSTER["max_thrust"], THRUSTER["column"]
-#: Tikhonov term of the allocation [1/N^2 relative to a unit column]: small against any row's weight.
+#: Tikhonov term of the allocation, relative to the largest squared (weighted) column: small against any
+#: column's own term, large enough against rounding that parallel thrusters leave each face's normal
+#: matrix positive definite whatever the thrusters' lever arms.
 REGULARISATION = 1e-10
 #: Most sweeps of coordinate descent, and the change of any thrust (relative to its range) that ends them.
 MAX_SWEEPS = 200
 TOLERANCE = 1e-14
 #: Most steps of the active-set finish (each lowers the objective; 8 thrusters need far fewer).
 MAX_ACTIVE_SET_STEPS = 64
-#: Most thrusters of one set (the 6-DOF engine's most actuators).
-MAX_THRUSTERS = 8
+#: Most thrusters of one set: as many as a vehicle may carry actuators.
+MAX_THRUSTERS = MAX_BODY_ACTUATORS
 #: The scratch block of the allocation kernels: residuals, the face's demand, normal matrix and right-hand
 #: side, its solution, the free and held thrusters (their indices, as floats), the gradient.
 SCRATCH = block_layout(res=6, r0=6, H=MAX_THRUSTERS * MAX_THRUSTERS, g=MAX_THRUSTERS, u=MAX_THRUSTERS,
@@ -176,7 +179,8 @@ def _residual(pa, ia, demand, c, kind, out, at):
 @kernel
 def _face_solution(pa, ia, demand, c, kind, off, eps, s, nf):
     """The least-squares thrusts of the ``nf`` thrusters ``s[_S_FREE:]`` with the others held where ``c`` has
-    them, into ``s[_S_U:_S_U + nf]``."""
+    them, into ``s[_S_U:_S_U + nf]``; 1 when the face's normal matrix is not positive definite to rounding (the
+    answer is then not written), else 0."""
     na = ia[0]
     for i in range(6):  # the demand less the held thrusts
         s[_S_R0 + i] = demand[i]
@@ -202,7 +206,7 @@ def _face_solution(pa, ia, demand, c, kind, off, eps, s, nf):
             for i in range(6):
                 h += pa[off + _W + i] * pa[oa + _T_COL + i] * pa[ob + _T_COL + i]
             s[_S_H + nf * a + b] = h
-    cholesky_solve(s, _S_H, _S_G, _S_U, nf)
+    return cholesky_solve(s, _S_H, _S_G, _S_U, nf)
 
 
 @kernel
@@ -213,7 +217,9 @@ def _polish(pa, ia, demand, c, kind, off, eps, s):
     solution leaves the limits, the thrusts move toward it as far as the limits allow and the one
     that stops them is held.  When it does not, a held thrust whose gradient points into the box is
     released.  Each step lowers the objective, so it ends, at the minimiser, within
-    :data:`MAX_ACTIVE_SET_STEPS` steps for any set of at most 8 thrusters.  Returns the steps taken.
+    :data:`MAX_ACTIVE_SET_STEPS` steps for any set of at most 8 thrusters.  Returns the steps taken, or -1
+    when a face could not be solved (its normal matrix singular to rounding): ``c`` then keeps the last
+    feasible thrusts, each step having lowered the objective.
     """
     na = ia[0]
     for j in range(na):
@@ -228,7 +234,8 @@ def _polish(pa, ia, demand, c, kind, off, eps, s):
                 s[_S_FREE + nf] = float(j)
                 nf += 1
         if nf > 0:
-            _face_solution(pa, ia, demand, c, kind, off, eps, s, nf)
+            if _face_solution(pa, ia, demand, c, kind, off, eps, s, nf) != 0:
+                return -1  # keep what the descent and the steps so far found: within the limits, never worse
             alpha = 1.0
             block = -1
             for a in range(nf):
@@ -279,4 +286,5 @@ def allocation_block(actuators) -> np.ndarray:
     B = np.column_stack([a.column for a in thrusters])
     weight = (np.abs(B).max(axis=1) > 0.0).astype(float)
     P = np.linalg.pinv(weight[:, None] * B, rcond=1e-12) * weight[None, :]
-    return np.concatenate([weight, [REGULARISATION], P.ravel()])
+    eps = REGULARISATION * max(1.0, float((weight[:, None] * B * B).sum(axis=0).max()))
+    return np.concatenate([weight, [eps], P.ravel()])

@@ -54,7 +54,8 @@ def run6(args: argparse.Namespace, default_out_dir, cli_wording) -> int:
             g = path_metrics(run, scenario.guidance)
             print(f"  cross-track      RMS {g['cross_track_rmse']:.4g} m, largest {g['cross_track_max']:.4g} m, "
                   f"steady {g['cross_track_steady']:.4g} m ({scenario.guidance.guidance.upper()})")
-            print(f"  waypoints        {g['waypoints_reached']:.0f} of {g['waypoints']:.0f} reached"
-                  + (f" in {g['mission_time']:.6g} s" if g["mission_time"] == g["mission_time"] else ""))
+            if g["waypoints"] > 0:  # a circle has none
+                print(f"  waypoints        {g['waypoints_reached']:.0f} of {g['waypoints']:.0f} reached"
+                      + (f" in {g['mission_time']:.6g} s" if g["mission_time"] == g["mission_time"] else ""))
         print(f"results: {out_dir} ({len(files)} files)")
     return run_outcome(run.success, run.message, out_dir, failures)

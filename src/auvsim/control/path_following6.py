@@ -18,7 +18,7 @@ actuator.  Its states, integrated with the vehicle's by the same RK4 steps, are 
 ===================  ========================================================  ==========
 
 Its recorded outputs are :data:`PATH_OUTPUTS`: the along-track distance ``x_e`` from the leg's first
-waypoint, the cross-track error ``y_e`` and the vertical error ``z_e`` [m], the guidance's heading
+waypoint (on a circle, the arc from its north point), the cross-track error ``y_e`` and the vertical error ``z_e`` [m], the guidance's heading
 ``psi_d`` and the outer depth loop's pitch ``theta_d`` [rad], and the path's depth there [m].
 """
 

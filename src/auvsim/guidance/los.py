@@ -154,7 +154,7 @@ class CirclePath:
                                                  for i, c in enumerate(self.center)))
         object.__setattr__(self, "radius", as_float(self.radius, "guidance.path.radius", positive=True, max_abs=1e6))
         object.__setattr__(self, "depth", as_float(self.depth, "guidance.path.depth", max_abs=1e4))
-        if self.direction not in _DIRECTIONS:
+        if not isinstance(self.direction, str) or self.direction not in _DIRECTIONS:
             raise ConfigError(f"guidance.path.direction must be one of {', '.join(_DIRECTIONS)}, got "
                               f"{self.direction!r}", field="guidance.path.direction")
 

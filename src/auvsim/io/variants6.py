@@ -52,8 +52,11 @@ def variants_figure(variants):
     axes = np.atleast_1d(axes)
     ax = axes[0]
     if guided:
-        wp = guided[0].scenario.guidance.path.outline()
-        ax.plot(wp[:, 1], wp[:, 0], "k--", lw=1, label="path")
+        path = guided[0].scenario.guidance.path
+        outline, wp = path.outline(), path.waypoints
+        ax.plot(outline[:, 1], outline[:, 0], "k--", lw=1, label="path")
+        if len(wp):
+            ax.plot(wp[:, 1], wp[:, 0], "ko", ms=4)
     for v in variants:
         ax.plot(v.run.x[:, 1], v.run.x[:, 0], lw=1.2, label=v.label)
     ax.set_xlabel("east y [m]")

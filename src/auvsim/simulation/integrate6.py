@@ -22,7 +22,7 @@ so that saturation shows, and the law's states and outputs.
 from __future__ import annotations
 
 
-from auvsim.actuators.allocation import SCRATCH, allocate_thrusters
+from auvsim.actuators.allocation import MAX_THRUSTERS, SCRATCH, allocate_thrusters
 from auvsim.actuators.registry import BODY_ACTUATORS
 from auvsim.actuators.thruster import Thruster
 from auvsim.control.path_following6 import relative_surge
@@ -38,6 +38,8 @@ __all__ = ["LAW6", "integrate6", "linear_feedback", "MAX_ACTUATORS6", "N_STATE6"
 #: Most actuators of one run, and the longest state (body, actuators, law).
 MAX_ACTUATORS6 = 8
 N_STATE6 = 12 + MAX_ACTUATORS6 + MAX_LAW_STATES6
+if MAX_ACTUATORS6 > MAX_THRUSTERS:  # the allocation's scratch holds one slot per actuator
+    raise RuntimeError("MAX_ACTUATORS6 exceeds the allocation's MAX_THRUSTERS: its scratch would overrun")
 #: Scratch slots of the law (its 12 errors) and of the thrusters' allocation, which share them.
 SCRATCH6 = max(12, SCRATCH["size"])
 #: The work array of :func:`integrate6`: the state and the stages, the force, the demand, the scratch, the

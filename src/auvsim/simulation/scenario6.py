@@ -32,7 +32,7 @@ guidance and the torpedo's autopilots (:class:`~auvsim.control.path_following6.P
     gamma = 0.001                 # ALOS adaptation gain [1/(m s)]
     speed = 1.5                   # m/s through the water
     heading = "pid"               # or "smc"
-    [guidance.path]
+    [guidance.path]               # waypoints; or kind = "circle" with center, radius, depth, direction
     north = [0.0, 3000.0]         # m
     east = [0.0, 0.0]             # m
     down = [10.0, 10.0]           # m (optional: 0)
@@ -252,8 +252,8 @@ def guidance_from_table(table: Mapping[str, Any]) -> PathFollowing6:
         raise ConfigTypeError("guidance must be a table", field="guidance")
     check_keys(table, GUIDANCE_KEYS, "guidance")
     if "path" not in table:
-        raise ConfigError("guidance needs a [guidance.path] table of waypoints (north, east, down)",
-                          field="guidance.path")
+        raise ConfigError("guidance needs a [guidance.path] table: waypoints (north, east, down) or a circle "
+                          "(kind = \"circle\", center, radius)", field="guidance.path")
     path = table["path"]
     if not isinstance(path, Mapping):
         raise ConfigTypeError("guidance.path must be a table", field="guidance.path")

@@ -5,9 +5,11 @@ Names that can be varied (:func:`sweep_parameters6`)
 * ``current.speed`` [m/s] and ``current.direction`` [rad, the direction the water flows toward,
   from north toward east] of the horizontal current, and its components ``current.velocity[0]``
   (north), ``[1]`` (east), ``[2]`` (down) [m/s];
+  (the two forms are not varied together: the polar one would override the components);
 * ``x0.<state>``, ``duration``, ``ballast``;
 * the guidance's numbers: ``guidance.lookahead``, ``guidance.kappa``, ``guidance.gamma``,
-  ``guidance.speed``, ``guidance.path.acceptance_radius``, ``guidance.gains.<gain>``;
+  ``guidance.speed``, ``guidance.path.acceptance_radius`` (a circle's ``guidance.path.radius`` and
+  ``.depth``), ``guidance.gains.<gain>``;
 * the autopilot's: ``autopilot.speed``, ``autopilot.heading_rate``, ``autopilot.depth``,
   ``autopilot.gains.<gain>``;
 * the vehicle's scalars: ``W``, ``B`` [N], ``m`` [kg].
@@ -78,10 +80,13 @@ def sample_scenario6(s: Scenario6, draws: dict[str, float]) -> Scenario6:
         elif name.startswith("current.velocity["):
             velocity[int(name[len("current.velocity["):-1])] = value
         elif name in ("W", "B", "m"):
-            data["vehicle"][name] = value
+            data["vehicle"]["rigid_body"][name] = value
         else:
             _set(data, name, value)
     if any(n in draws for n in _CURRENT_POLAR):
+        if not speed >= 0.0:
+            raise ConfigError(f"current.speed = {speed!r} m/s drawn; a speed is not negative (the direction says "
+                              "where the water goes)", field="current.speed")
         velocity[0], velocity[1] = speed * math.cos(direction), speed * math.sin(direction)
     data["current"] = {"velocity": velocity}
     return scenario6_from_dict(data)

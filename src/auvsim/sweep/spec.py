@@ -142,6 +142,10 @@ class Study:
         parameters = sweep_parameters6(self.scenario) if self.six_dof else sweep_parameters(self.scenario)
         variations = tuple(_resolve(v, parameters) for v in _coerce_variations(self.variations))
         names = [v.name for v in variations]
+        if self.six_dof and any(n.startswith("current.velocity[") and n[-2] in "01" for n in names) and any(
+                n in ("current.speed", "current.direction") for n in names):
+            raise ConfigError("vary: current.speed or current.direction with current.velocity[0] or [1]: the polar "
+                              "draw would override the component's (vary one form)", field="vary")
         repeated = sorted({n for n in names if names.count(n) > 1})
         if repeated:
             raise ConfigError(f"vary.{repeated[0]}: varied more than once", field=f"vary.{repeated[0]}")
