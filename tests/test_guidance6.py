@@ -171,7 +171,7 @@ def test_los_offset_needs_a_current_slower_than_the_vehicle():
     ({"north": (0.0, float("nan")), "east": (0.0, 0.0)}, "guidance.path.north[1]"),
     ({"north": "0, 1", "east": (0.0, 0.0)}, "guidance.path.north"),
     ({"north": (0.0, 1.0), "east": (0.0, 0.0), "finish": "yes"}, "guidance.path.finish"),
-    ({"north": tuple(range(65)), "east": (0.0,) * 65}, "guidance.path.north"),
+    ({"north": tuple(range(129)), "east": (0.0,) * 129}, "guidance.path.north"),
 ])
 def test_a_bad_path_is_named(kwargs, field):
     with pytest.raises(ConfigError) as info:
@@ -402,3 +402,36 @@ def test_a_circle_direction_that_is_not_a_word_is_named():
     with pytest.raises(ConfigError) as info:
         load_scenario6("remus-circle", settings=['guidance.path.direction=["cw"]'])
     assert info.value.field == "guidance.path.direction"
+
+
+EIGHT = '{kind = "figure-eight", center = [0.0, 0.0], a = 150.0, b = 75.0, omega = 0.005, depth = 10.0}'
+
+
+def test_a_smooth_curve_of_the_4dof_scenarios_is_sampled_into_legs_and_flown():
+    from auvsim.guidance.los import trajectory_path
+    from auvsim.guidance.trajectories.registry import trajectory_from_dict
+    import tomllib
+
+    table = tomllib.loads(f"t = {EIGHT}")["t"]
+    path = trajectory_path(table, duration=2 * math.pi / 0.005, points=96, acceptance_radius=3.0)
+    times = np.linspace(0.0, 2 * math.pi / 0.005, 96)
+    on_curve = trajectory_from_dict(table).evaluate(times)[0][:, :3]
+    np.testing.assert_allclose(path.waypoints, on_curve[:-1] if path.legs == 94 else on_curve, atol=1e-9)
+    s = load_scenario6("remus-line-alos", settings=[
+        f"guidance.path={{kind = \"trajectory\", trajectory = {EIGHT}, duration = 1256.6, points = 96, "
+        "acceptance_radius = 3.0}", "x0.psi=0.7853981633974483", "duration=2000", "current.velocity=[0.0, 0.2, 0.0]"])
+    run = s.run()
+    m = path_metrics(run, s.guidance)
+    assert run.status == 4 and m["waypoints_reached"] == m["waypoints"] == 95
+    assert m["cross_track_max"] < 1.5  # ALOS, through 95 legs of a figure eight in a 0.2 m/s current
+
+
+@pytest.mark.parametrize("path, field", [
+    (f"{{kind = \"trajectory\", trajectory = {EIGHT}, duration = 100.0, points = 1}}", "guidance.path.points"),
+    ("{kind = \"trajectory\", trajectory = {kind = \"spiral\"}, duration = 100.0}", "guidance.path.trajectory"),
+    (f"{{kind = \"trajectory\", trajectory = {EIGHT}}}", "guidance.path.duration"),
+])
+def test_a_bad_sampled_curve_is_named(path, field):
+    with pytest.raises(ConfigError) as info:
+        load_scenario6("remus-line-alos", settings=[f"guidance.path={path}"])
+    assert info.value.field == field

@@ -29,7 +29,10 @@ A circle (:class:`CirclePath`) is a path too: about a centre ``c`` of radius ``R
 At position angle ``theta = atan2(E - c_E, N - c_N)`` its tangent is ``pi_h = theta + d pi / 2``, the
 cross-track error ``y_e = d (R_c - rho)`` (``rho`` the distance from the centre: positive right of the
 direction of travel), ``x_e = d R_c theta`` and ``z_e = z - depth``; it has no end.  :data:`PATHS`
-is the registry.  All angles are radians.
+is the registry of the kinds the kernels read; :data:`PATH_TABLES` that of a scenario's
+``[guidance.path]`` kinds, which adds ``trajectory``: one of the 4-DOF scenarios' smooth curves
+(:data:`auvsim.guidance.trajectories.TRAJECTORIES`) sampled into straight legs
+(:func:`trajectory_path`).  All angles are radians.
 """
 
 from __future__ import annotations
@@ -45,11 +48,11 @@ from auvsim.core.config import as_float
 from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.core.kernels import block_layout, dispatcher, kernel
 
-__all__ = ["WaypointPath", "CirclePath", "PATHS", "LOS", "ILOS", "ALOS", "GUIDANCE_LAWS", "GUIDANCE_KINDS", "PATH", "MAX_WAYPOINTS",
+__all__ = ["WaypointPath", "CirclePath", "PATHS", "PATH_TABLES", "trajectory_path", "LOS", "ILOS", "ALOS", "GUIDANCE_LAWS", "GUIDANCE_KINDS", "PATH", "MAX_WAYPOINTS",
            "leg_errors", "path_errors", "los_offset", "guidance_correction", "guidance_rate"]
 
 #: Most waypoints of a path.
-MAX_WAYPOINTS = 64
+MAX_WAYPOINTS = 128
 #: A path's block: its kind (0 waypoints, 1 circle), number of waypoints, acceptance radius [m], 1 to end at the
 #: last waypoint, the waypoints (a circle: centre north and east, depth, radius, direction).
 PATH = block_layout(kind=1, n=1, radius=1, finish=1, wp=3 * MAX_WAYPOINTS)
@@ -180,8 +183,42 @@ class CirclePath:
 
 
 _DIRECTIONS = MappingProxyType({"clockwise": 1.0, "counterclockwise": -1.0})
-#: Registry: a ``[guidance.path]`` table's ``kind`` -> its class.
+#: Registry: a packed path's ``kind`` -> its class.
 PATHS = MappingProxyType({cls.kind: cls for cls in (WaypointPath, CirclePath)})
+
+
+def trajectory_path(trajectory, duration: float, points: int = 64, acceptance_radius: float = 2.0,
+                    finish: bool = True) -> WaypointPath:
+    """A smooth curve of the 4-DOF scenarios, ``trajectory`` (a table such as ``{kind = "figure-eight", ...}``
+    or a :class:`~auvsim.guidance.trajectories.base.Trajectory`), sampled at ``points`` times from 0 to
+    ``duration`` [s] into straight legs; samples closer than a millimetre to the one before are dropped.
+    """
+    from auvsim.guidance.trajectories.base import Trajectory
+    from auvsim.guidance.trajectories.registry import trajectory_from_dict
+
+    if not isinstance(trajectory, Trajectory):
+        try:
+            trajectory = trajectory_from_dict(trajectory)
+        except ConfigError as exc:  # named as this table's key
+            raise type(exc)(f"guidance.path: {exc}", field=f"guidance.path.{exc.field}") from None
+    duration = as_float(duration, "guidance.path.duration", positive=True, max_abs=1e7)
+    if isinstance(points, bool) or not isinstance(points, int) or not 2 <= points <= MAX_WAYPOINTS:
+        raise ConfigError(f"guidance.path.points must be an integer from 2 to {MAX_WAYPOINTS}, got {points!r}",
+                          field="guidance.path.points")
+    eta = trajectory.evaluate(np.linspace(0.0, duration, points))[0]
+    keep = [0]
+    for i in range(1, len(eta)):
+        if math.hypot(eta[i, 0] - eta[keep[-1], 0], eta[i, 1] - eta[keep[-1], 1]) >= MIN_LEG:
+            keep.append(i)
+    if len(keep) < 2:
+        raise ConfigError(f"guidance.path: the trajectory does not move over {duration:g} s", field="guidance.path")
+    e = eta[keep]
+    return WaypointPath(north=tuple(e[:, 0]), east=tuple(e[:, 1]), down=tuple(e[:, 2]),
+                        acceptance_radius=acceptance_radius, finish=finish)
+
+
+#: Registry: a scenario's ``[guidance.path]`` ``kind`` -> what builds it from the table's other keys.
+PATH_TABLES = MappingProxyType({"waypoints": WaypointPath, "circle": CirclePath, "trajectory": trajectory_path})
 
 
 @kernel

@@ -57,7 +57,7 @@ import numpy as np
 from auvsim.core.config import (FrozenMap, as_float, as_vector, check_keys, preset_names, read_toml,
                                 resolve_preset)
 from auvsim.core.errors import ConfigError, ConfigTypeError, suggest
-from auvsim.guidance.los import PATHS, WaypointPath
+from auvsim.guidance.los import PATH_TABLES
 from auvsim.simulation.settings import parse_setting
 from auvsim.simulation.six_dof import PATHS6, LinearFeedback6, PathFollowing6, Run6, commands_at, simulate6
 from auvsim.vehicles.body6 import Vehicle6, load_vehicle6, vehicle_to_toml6
@@ -81,7 +81,9 @@ AUTOPILOT_KEYS = ("speed", "heading", "heading_rate", "depth", "gains")
 GUIDANCE_KEYS = ("law", "lookahead", "kappa", "gamma", "speed", "heading", "path", "gains")
 #: The keys of a [guidance.path] table, by its kind.
 PATH_KEYS = MappingProxyType({"waypoints": ("kind", "north", "east", "down", "acceptance_radius", "finish"),
-                              "circle": ("kind", "center", "radius", "depth", "direction")})
+                              "circle": ("kind", "center", "radius", "depth", "direction"),
+                              "trajectory": ("kind", "trajectory", "duration", "points", "acceptance_radius",
+                                             "finish")})
 
 
 @dataclass(frozen=True)
@@ -258,16 +260,17 @@ def guidance_from_table(table: Mapping[str, Any]) -> PathFollowing6:
     if not isinstance(path, Mapping):
         raise ConfigTypeError("guidance.path must be a table", field="guidance.path")
     kind = path.get("kind", "waypoints")
-    if not isinstance(kind, str) or kind not in PATHS:
-        raise ConfigError(f"guidance.path.kind must be one of {', '.join(PATHS)}, got {kind!r}",
+    if not isinstance(kind, str) or kind not in PATH_TABLES:
+        raise ConfigError(f"guidance.path.kind must be one of {', '.join(PATH_TABLES)}, got {kind!r}",
                           field="guidance.path.kind")
     check_keys(path, PATH_KEYS[kind], "guidance.path")
-    if PATHS[kind] is WaypointPath:
-        for key in ("north", "east"):
+    required = {"waypoints": ("north", "east"), "trajectory": ("trajectory", "duration")}.get(kind, ())
+    if required:
+        for key in required:
             if key not in path:
-                raise ConfigError(f"guidance.path needs {key} = [...] (metres)", field=f"guidance.path.{key}")
+                raise ConfigError(f"guidance.path needs {key} (a {kind} path)", field=f"guidance.path.{key}")
     options = {k: v for k, v in table.items() if k not in ("path", "law")}
-    made = PATHS[kind](**{k: v for k, v in path.items() if k != "kind"})
+    made = PATH_TABLES[kind](**{k: v for k, v in path.items() if k != "kind"})
     return PathFollowing6(path=made, guidance=table.get("law", "los"), **options)
 
 
