@@ -435,3 +435,26 @@ def test_a_bad_sampled_curve_is_named(path, field):
     with pytest.raises(ConfigError) as info:
         load_scenario6("remus-line-alos", settings=[f"guidance.path={path}"])
     assert info.value.field == field
+
+
+# -- 4-DOF: the heading autopilot steering by line of sight --------------------------------------------------
+def test_the_4dof_heading_autopilot_with_a_lookahead_follows_a_line_by_los():
+    """The torpedo split (u, r) of the 4-DOF model: LOS to the reference's line settles where
+    atan(y_e / Delta) is the crab angle the cross current asks for (as in 6-DOF, docs/guidance.md)."""
+    import auvsim
+
+    pi_h, delta = 0.5, 5.0
+    s = auvsim.load_scenario("lqr-line").with_settings({
+        "controller": "heading-autopilot", "controller.lookahead": delta, "actuated": ["u", "r"],
+        "x0": [0.0, 0.0, 0.0, pi_h, 0.5, 0.0, 0.0, 0.0], "duration": 600.0,
+        "current": "constant", "current.speed": 0.1, "current.direction": pi_h + math.pi / 2})
+    r = auvsim.simulate(s)
+    assert r.success
+    y_e = -r.eta[:, 0] * math.sin(pi_h) + r.eta[:, 1] * math.cos(pi_h)
+    tail = r.t > 480.0
+    crab = math.atan2(r.nu[-1, 1], r.nu[-1, 0])  # course less heading, from the run's own velocities
+    assert abs(y_e[-1]) == pytest.approx(delta * math.tan(crab), rel=0.01)
+    assert np.ptp(y_e[tail]) < 0.1 and np.all(y_e[tail] > 0.0)  # on one side, still creeping in slowly
+    with pytest.raises(ConfigError) as info:
+        s.with_settings({"controller.lookahead": -1.0})
+    assert info.value.field == "controller.lookahead"

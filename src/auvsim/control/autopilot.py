@@ -23,12 +23,12 @@ __all__ = ["HeadingAutopilot", "heading_autopilot_law", "PARAMS", "INDICES"]
 
 #: Float block: heading gains (kp_psi, ki_psi, kd_psi), surge gains (kp_u, ki_u), depth gains
 #: (kp_z, ki_z, kd_z), the anti-windup time t_track, then the actuator limits.
-PARAMS = block_layout(heading=3, surge=2, depth=3, t_track=1, tau_max=4)
+PARAMS = block_layout(heading=3, surge=2, depth=3, t_track=1, tau_max=4, lookahead=1)
 #: Integer block: where the yaw moment, surge force and heave force go in the actuated vector
 #: (-1 when that DOF is not actuated), and the number of actuated DOF.
 INDICES = block_layout(column_r=1, column_u=1, column_w=1, n_act=1)
 
-_PH, _PU, _PZ, _PT, _PL = (PARAMS[k] for k in ("heading", "surge", "depth", "t_track", "tau_max"))
+_PH, _PU, _PZ, _PT, _PL, _PLA = (PARAMS[k] for k in ("heading", "surge", "depth", "t_track", "tau_max", "lookahead"))
 _CR, _CU, _CW, _NACT = (INDICES[k] for k in ("column_r", "column_u", "column_w", "n_act"))
 _TWO_PI = 2.0 * math.pi
 
@@ -67,7 +67,12 @@ def heading_autopilot_law(p, q, t, x, ref, tau, z_dot, w):
         z_dot[i] = _loop(force, p[_PL + cw], e, p[_PZ + 1], p[_PT])
         i += 1
     cr = q[_CR]  # heading: the wrapped error, its integral and the yaw-rate error
-    e = (x[3] - ref[3] + math.pi) % _TWO_PI - math.pi
+    psi_ref = ref[3]
+    if p[_PLA] > 0.0:  # line of sight to the line through the reference point along its velocity
+        pi_h = math.atan2(ref[5], ref[4])
+        y_e = -(x[0] - ref[0]) * math.sin(pi_h) + (x[1] - ref[1]) * math.cos(pi_h)
+        psi_ref = pi_h - math.atan(y_e / p[_PLA])
+    e = (x[3] - psi_ref + math.pi) % _TWO_PI - math.pi
     moment = -(p[_PH] * e + p[_PH + 1] * x[8 + i] + p[_PH + 2] * (x[7] - ref[7]))
     tau[cr] = moment
     z_dot[i] = _loop(moment, p[_PL + cr], e, p[_PH + 1], p[_PT])
@@ -85,7 +90,12 @@ class HeadingAutopilot(ControllerConfig):
     ``Z = -(kp_z e_z + ki_z integral(e_z) + kd_z (w - w_d))`` holds its depth.
     Sway, when actuated, gets no force.  No model is used.  Anti-windup by
     back-calculation: while a loop's actuator saturates its integral is bled
-    at ``(F - F_sat) / (ki t_track)``.
+    at ``(F - F_sat) / (ki t_track)``.  With ``lookahead`` (Delta) > 0 the
+    heading target is proportional line of sight instead, to the line through
+    the reference point along its velocity: ``psi_d = pi_h - atan(y_e / Delta)``
+    with ``pi_h = atan2(y_d', x_d')`` and ``y_e`` the cross-track error from
+    that line, so that a torpedo (``u, r``) follows the reference's path
+    (docs/guidance.md; its offset in a cross current is derived there).
 
     Attributes
     ----------
@@ -97,6 +107,8 @@ class HeadingAutopilot(ControllerConfig):
         Depth gains [N/m, N/(m s), N s/m]; defaults 40, 4, 80.
     t_track : float
         Anti-windup tracking time [s], default 1.
+    lookahead : float
+        LOS lookahead Delta [m]; 0 (the default) steers to the reference's heading.
     """
 
     name: ClassVar[str] = "heading-autopilot"
@@ -109,6 +121,7 @@ class HeadingAutopilot(ControllerConfig):
     ki_z: float = 4.0
     kd_z: float = 80.0
     t_track: float = 1.0
+    lookahead: float = 0.0
 
     kernel = staticmethod(heading_autopilot_law)
 
@@ -116,6 +129,8 @@ class HeadingAutopilot(ControllerConfig):
         for key in ("kp_psi", "ki_psi", "kd_psi", "kp_u", "ki_u", "kp_z", "ki_z", "kd_z", "t_track"):
             value = as_float(getattr(self, key), f"controller.{key}", positive=True, max_abs=MAX_GAIN)
             object.__setattr__(self, key, value)
+        object.__setattr__(self, "lookahead", as_float(self.lookahead, "controller.lookahead", nonneg=True,
+                                                       max_abs=MAX_GAIN))
 
     def kernel_inputs(self, ctx: ControlContext) -> LawInputs:
         """Gains and limits (:data:`PARAMS`), where the forces go (:data:`INDICES`), one integral per loop.
@@ -136,4 +151,4 @@ class HeadingAutopilot(ControllerConfig):
                  self.kp_z, self.ki_z, self.kd_z, self.t_track]
         limits = [*np.asarray(ctx.tau_max, dtype=float).tolist(), *[math.inf] * (4 - n)]
         columns = (pos["r"], pos.get("u", -1), pos.get("w", -1), n)
-        return LawInputs((*gains, *limits), columns, 1 + ("u" in pos) + ("w" in pos))
+        return LawInputs((*gains, *limits, self.lookahead), columns, 1 + ("u" in pos) + ("w" in pos))
