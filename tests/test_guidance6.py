@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from auvsim.analysis.guidance6 import crab_angle, path_metrics
 from auvsim.cli import main
-from auvsim.control.path_following6 import PATH_GAINS, PATH_STATES, PathFollowing6, path_rates
+from auvsim.control.path_following6 import PATH_GAINS, PATH_STATES, PathFollowing6, path_law, path_rates
 from auvsim.core.errors import ConfigError
 from auvsim.guidance.los import GUIDANCE_LAWS, WaypointPath, leg_errors, los_offset, next_leg
 from auvsim.simulation.scenario6 import load_scenario6, scenario6_from_dict, scenario6_to_toml
@@ -129,7 +129,8 @@ def _rates(short, z_e=1.0, e_psi=0.2, e_u=0.1, pitch_limit=0.0):
     X = np.zeros(28)
     X[6] = law.speed - e_u
     X[12 + PATH_STATES.index("psi_ref")] = e_psi
-    g = np.zeros(8)
+    g = np.zeros(12)
+    path_law(q, np.zeros(3), 0.0, X, 12, np.zeros(6), np.zeros(12), g)  # the errors it hands to path_rates
     g[2] = z_e
     g[len(PathFollowing6.outputs)] = pitch_limit  # +1: the pitch reference is held at +max_pitch
     d = np.full(6, 1.0)

@@ -144,8 +144,9 @@ static double pitch_ref_rate(double thd, double thf)
 {
     return clip((thd - thf) / Q[LPTC], Q[LMPR]);
 }
-/* The demand d and the outputs g (x_e, y_e, z_e, psi_d, theta_d, z_path, saturation) at X; states X[o..o+7]. */
-static void path_law(const double *X, int o, double d[6], double g[8])
+/* The demand d and the outputs g (x_e, y_e, z_e, psi_d, theta_d, z_path, saturation, then the heading and
+   surge errors and the pitch reference's rate for path_rates) at X; states X[o..o+7]. */
+static void path_law(const double *X, int o, double d[6], double g[12])
 {
     double e[7];
     leg_errors((int)X[o], X[0], X[1], X[2], e);
@@ -154,24 +155,26 @@ static void path_law(const double *X, int o, double d[6], double g[8])
     g[6] = 0.0;
     if (thd > top) { thd = top; g[6] = 1.0; }
     else if (thd < -top) { thd = -top; g[6] = -1.0; }
-    double ep = wrap(X[o + 3] - X[5]), er = X[o + 4] - X[11], N;
+    double ep = wrap(X[o + 3] - X[5]), er = X[o + 4] - X[11], eu = Q[LS] - relative_surge(X), N;
+    double thrate = pitch_ref_rate(thd, X[o + 7]);
     const double *h = Q + LHG;
     if ((int)Q[LH] == 0) N = h[0] * ep + h[1] * er + h[2] * X[o + 5];
     else {
         double sigma = er + h[0] * ep;
         N = h[1] * sigma + h[2] * tanh(sigma / h[3]);
     }
-    d[0] = Q[LX] + Q[LKU] * (Q[LS] - relative_surge(X)) + Q[LKUI] * X[o + 6];
+    d[0] = Q[LX] + Q[LKU] * eu + Q[LKUI] * X[o + 6];
     d[1] = d[2] = d[3] = 0.0;
-    d[4] = Q[LKTH] * (X[o + 7] - X[4]) + Q[LKQ] * (pitch_ref_rate(thd, X[o + 7]) - X[10]);
+    d[4] = Q[LKTH] * (X[o + 7] - X[4]) + Q[LKQ] * (thrate - X[10]);
     d[5] = N;
     g[0] = e[0]; g[1] = e[1]; g[2] = e[2]; g[3] = psid; g[4] = thd; g[5] = e[6];
+    g[7] = ep; g[8] = eu; g[9] = thrate;
 }
 static double pushes(double short_, double demand, double error)
 {
     return (fabs(short_) > SAT * (1.0 + fabs(demand)) && short_ * error > 0.0) ? 1.0 : 0.0;
 }
-static void path_rates(const double *X, int o, const double d[6], const double sh[6], const double g[8], double *out)
+static void path_rates(const double *X, int o, const double d[6], const double sh[6], const double g[12], double *out)
 {
     double ye = g[1], ze = g[2];
     out[o] = 0.0;
@@ -181,11 +184,9 @@ static void path_rates(const double *X, int o, const double d[6], const double s
     double w = Q[LOM];
     out[o + 3] = X[o + 4];
     out[o + 4] = w * w * wrap(g[3] - X[o + 3]) - 2.0 * Q[LZE] * w * X[o + 4];
-    double ep = wrap(X[o + 3] - X[5]);
-    out[o + 5] = pushes(sh[5], d[5], ep) != 0.0 ? 0.0 : ep;
-    double eu = Q[LS] - relative_surge(X);
-    out[o + 6] = pushes(sh[0], d[0], eu) != 0.0 ? 0.0 : eu;
-    out[o + 7] = pitch_ref_rate(g[4], X[o + 7]);
+    out[o + 5] = pushes(sh[5], d[5], g[7]) != 0.0 ? 0.0 : g[7];
+    out[o + 6] = pushes(sh[0], d[0], g[8]) != 0.0 ? 0.0 : g[8];
+    out[o + 7] = g[9];
 }
 
 /* -- the model ---------------------------------------------------------------------------------- */
@@ -252,7 +253,7 @@ static int rhs6(const double *x, const double tau[6], double *out)
 }
 
 /* -- the loop ----------------------------------------------------------------------------------- */
-static void evaluate(const double *X, double tau[6], double d[6], double c[8], double g[8])
+static void evaluate(const double *X, double tau[6], double d[6], double c[8], double g[12])
 {
     path_law(X, 12 + NA, d, g);
     double ur = relative_surge(X);
@@ -260,7 +261,7 @@ static void evaluate(const double *X, double tau[6], double d[6], double c[8], d
     for (int i = 0; i < 6; i++) tau[i] = 0.0;
     for (int j = 0; j < NA; j++) act_forces((int)IA[1 + 2 * j], (int)IA[2 + 2 * j], X[12 + j], ur, tau);
 }
-static int derivative(const double *X, double *out, double tau[6], double d[6], double c[8], double g[8])
+static int derivative(const double *X, double *out, double tau[6], double d[6], double c[8], double g[12])
 {
     double sh[6] = {0, 0, 0, 0, 0, 0};
     evaluate(X, tau, d, c, g);
@@ -275,7 +276,7 @@ static int derivative(const double *X, double *out, double tau[6], double d[6], 
     return rhs6(X, tau, out);
 }
 static void record(double *rows, long row, int width, double t, const double *X, const double tau[6],
-                   const double d[6], const double c[8], const double g[8])
+                   const double d[6], const double c[8], const double g[12])
 {
     double *r = rows + row * width;
     r[0] = t;
@@ -316,7 +317,7 @@ int main(int argc, char **argv)
     int ns = 12 + NA + 8, width = 25 + 2 * NA + 8 + 6;
     long rows_max = steps / every + 2, row = 0;
     double *rows = malloc(sizeof(double) * (size_t)(rows_max * width));
-    double X[NS], S[NS], k[4][NS], tau[6], d[6], c[8], g[8];
+    double X[NS], S[NS], k[4][NS], tau[6], d[6], c[8], g[12];
     for (int i = 0; i < ns; i++) X[i] = x0[i];
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);

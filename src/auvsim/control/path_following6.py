@@ -95,8 +95,10 @@ _PITCH_TIME_CONSTANT = _L["pitch_time_constant"]
 _MAX_PITCH_RATE = _L["max_pitch_rate"]
 _SPEED = _L["speed"]
 _ZETA_F = _L["zeta_f"]
-#: Slots of the law's scratch ``g`` past its outputs: the pitch reference's saturation (+1, -1 or 0).
-_G_SAT = len(PATH_OUTPUTS)
+#: Slots of the law's scratch ``g`` past its outputs, which :func:`path_law` fills for :func:`path_rates`:
+#: the pitch reference's saturation (+1, -1 or 0), the heading error, the surge speed error and the pitch
+#: reference's rate.
+_G_SAT, _G_EPSI, _G_EU, _G_THRATE = range(len(PATH_OUTPUTS), len(PATH_OUTPUTS) + 4)
 #: Smallest shortfall of a row, relative to its demand, that counts as saturated.
 _SATURATED = 1e-9
 
@@ -147,16 +149,20 @@ def path_law(q, Vc, t, X, o, d, e, g):
         theta_d = -top
         g[_G_SAT] = -1.0
     h = _HEADING_GAINS
-    n_moment = heading_moment(int(q[_HEADING]), q[h], q[h + 1], q[h + 2], q[h + 3],
-                              _wrap(X[o + _PSIF] - X[5]), X[o + _RF] - X[11], X[o + _PSII])
-    d[0] = q[_X_FF] + q[_K_U] * (q[_SPEED] - relative_surge(X, Vc)) + q[_K_UI] * X[o + _UINT]
+    e_psi = _wrap(X[o + _PSIF] - X[5])
+    e_u = q[_SPEED] - relative_surge(X, Vc)
+    theta_rate = _pitch_ref_rate(q, theta_d, X[o + _THF])
+    d[0] = q[_X_FF] + q[_K_U] * e_u + q[_K_UI] * X[o + _UINT]
     d[1] = 0.0
     d[2] = 0.0
     d[3] = 0.0
     # the inner loop follows the lagged, rate-limited reference and its rate
-    d[4] = (q[_K_THETA] * (X[o + _THF] - X[4])
-            + q[_K_Q] * (_pitch_ref_rate(q, theta_d, X[o + _THF]) - X[10]))
-    d[5] = n_moment
+    d[4] = q[_K_THETA] * (X[o + _THF] - X[4]) + q[_K_Q] * (theta_rate - X[10])
+    d[5] = heading_moment(int(q[_HEADING]), q[h], q[h + 1], q[h + 2], q[h + 3], e_psi, X[o + _RF] - X[11],
+                          X[o + _PSII])
+    g[_G_EPSI] = e_psi
+    g[_G_EU] = e_u
+    g[_G_THRATE] = theta_rate
     g[0] = x_e
     g[1] = y_e
     g[2] = z_e
@@ -196,11 +202,11 @@ def path_rates(q, Vc, t, X, o, d, short, g, out):
     w = q[_OMEGA_F]
     out[o + _PSIF] = X[o + _RF]
     out[o + _RF] = w * w * _wrap(g[3] - X[o + _PSIF]) - 2.0 * q[_ZETA_F] * w * X[o + _RF]
-    e_psi = _wrap(X[o + _PSIF] - X[5])
+    e_psi = g[_G_EPSI]
     out[o + _PSII] = 0.0 if _pushes(short[5], d[5], e_psi) != 0.0 else e_psi
-    e_u = q[_SPEED] - relative_surge(X, Vc)
+    e_u = g[_G_EU]
     out[o + _UINT] = 0.0 if _pushes(short[0], d[0], e_u) != 0.0 else e_u
-    out[o + _THF] = _pitch_ref_rate(q, g[4], X[o + _THF])
+    out[o + _THF] = g[_G_THRATE]
 
 
 @kernel
@@ -247,7 +253,7 @@ class PathFollowing6:
 
     states: ClassVar[tuple] = PATH_STATES
     outputs: ClassVar[tuple] = PATH_OUTPUTS
-    scratch: ClassVar[int] = 1  # slots of g past the outputs: the pitch reference's saturation
+    scratch: ClassVar[int] = 4  # slots of g past the outputs, from path_law to path_rates
     law_kernel: ClassVar = staticmethod(path_law)
     rates_kernel: ClassVar = staticmethod(path_rates)
     step_kernel: ClassVar = staticmethod(path_step)

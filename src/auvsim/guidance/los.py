@@ -49,7 +49,7 @@ from auvsim.core.errors import ConfigError, ConfigTypeError
 from auvsim.core.kernels import block_layout, dispatcher, kernel
 
 __all__ = ["WaypointPath", "CirclePath", "PATHS", "PATH_TABLES", "trajectory_path", "LOS", "ILOS", "ALOS", "GUIDANCE_LAWS", "GUIDANCE_KINDS", "PATH", "MAX_WAYPOINTS",
-           "leg_errors", "path_errors", "los_offset", "guidance_correction", "guidance_rate"]
+           "leg_errors", "los_offset", "guidance_correction", "guidance_rate"]
 
 #: Most waypoints of a path.
 MAX_WAYPOINTS = 128
@@ -346,17 +346,6 @@ guidance_rate, _SRC_RATE = dispatcher(tuple(c.rate_kernel for c in GUIDANCE_LAWS
 guidance_correction, guidance_rate = kernel(guidance_correction), kernel(guidance_rate)
 #: The generated dispatch sources, for the compiled engine's cache stamp.
 GUIDANCE_DISPATCH_SOURCES = (_SRC_CORRECTION, _SRC_RATE)
-
-
-def path_errors(path, legs, x) -> np.ndarray:
-    """``(x_e, y_e, z_e)`` of positions ``x`` (rows ``N, E, D``, shape (n, >=3)) on the legs ``legs`` (shape (n,))."""
-    q = path.pack()
-    x = np.asarray(x, dtype=float)
-    legs = np.asarray(legs)
-    out = np.empty((len(x), 3))
-    for i, (k, row) in enumerate(zip(legs, x)):
-        out[i] = leg_errors(q, 0, int(k), row[0], row[1], row[2])[:3]
-    return out
 
 
 def los_offset(lookahead: float, current_across: float, speed_through_water: float) -> float:

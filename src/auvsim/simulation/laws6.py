@@ -31,7 +31,7 @@ __all__ = ["LinearFeedback6", "PathFollowing6", "LAWS6", "LAW6", "linear_feedbac
 
 #: Most states and recorded outputs of a law.
 MAX_LAW_STATES6 = 8
-MAX_LAW_OUTPUTS6 = 8
+MAX_LAW_OUTPUTS6 = 12
 
 #: The linear law's block: feed-forward force, 6 x 12 gains (row by row), reference state and its rate.
 LAW6 = block_layout(tau0=6, K=72, x_ref=12, x_ref_rate=12)
