@@ -87,6 +87,8 @@ def test_the_engines_agree_through_a_leg_switch():
                                                     "guidance.path.down=[10.0, 10.0, 12.0]"])
     fast, slow = s.run(), s.run(path="reference")
     assert fast.success and slow.success and fast.signal("leg")[-1] == 1.0
+    # the leg index is discrete: it can be compared exactly because the switching step clears the rule by
+    # 3 mm on one side and 12 mm on the other (L - x_e - R at steps 466 and 467), far beyond any CPU's rounding
     np.testing.assert_array_equal(fast.signal("leg"), slow.signal("leg"))
     np.testing.assert_allclose(fast.x, slow.x, rtol=0, atol=1e-9)
     np.testing.assert_allclose(fast.law_signals, slow.law_signals, rtol=0, atol=1e-8)
